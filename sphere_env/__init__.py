@@ -1,0 +1,24 @@
+"""SphereRoll: Gymnasium environments of a pendulum-driven spherical rolling robot.
+
+``import sphere_env`` registers ``SphereRoll-v0`` (the paper's printed model) and
+``SphereRoll-v1`` (the corrected rolling model).
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from . import trajectories
+from .analysis import radius_of_curvature
+from .params import SphereParams
+from .sphere_roll import Obs, SphereRollEnv
+
+__all__ = ["SphereParams", "SphereRollEnv", "Obs", "radius_of_curvature", "trajectories"]
+__version__ = "0.1.0"
+
+for _id, _model in (("SphereRoll-v0", "paper"), ("SphereRoll-v1", "rolling")):
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="sphere_env.sphere_roll:SphereRollEnv",
+            vector_entry_point="sphere_env.vector:SphereRollVectorEnv",
+            kwargs={"model": _model},
+        )

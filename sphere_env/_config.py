@@ -1,0 +1,78 @@
+"""Argument checks shared by the single and the vector environment."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .trajectories import Circle
+
+# Default episode length per task, s.
+DEFAULT_EPISODE_TIME = {"step": 10.0, "line": 10.0, "circle": 20.0}
+CUSTOM_EPISODE_TIME = 10.0
+
+
+def positive_time(value, name: str) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a time in (0, inf) s, got {value!r}") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be a time in (0, inf) s, got {value!r}")
+    return value
+
+
+def substeps(control_dt: float, physics_dt: float) -> int:
+    """Physics steps per control step; ``control_dt`` must be a whole multiple of ``physics_dt``."""
+    ratio = control_dt / physics_dt
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise ValueError(
+            f"control_dt must be a whole multiple (>= 1) of physics_dt={physics_dt} s, "
+            f"got control_dt={control_dt} s (ratio {ratio:.12g})"
+        )
+    return n
+
+
+def episode_steps(episode_time, task, control_dt: float) -> tuple[float, int]:
+    """Episode length in s and in control steps (rounded up, so at least ``episode_time``)."""
+    if episode_time is None:
+        if isinstance(task, str):
+            episode_time = DEFAULT_EPISODE_TIME[task]
+        elif isinstance(task, Circle):
+            episode_time = DEFAULT_EPISODE_TIME["circle"]
+        else:
+            episode_time = CUSTOM_EPISODE_TIME
+    episode_time = positive_time(episode_time, "episode_time")
+    return episode_time, max(1, math.ceil(episode_time / control_dt - 1e-9))
+
+
+def nonnegative(value, name: str) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be in [0, inf), got {value!r}") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise ValueError(f"{name} must be in [0, inf), got {value!r}")
+    return value
+
+
+def torque_pair(value, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite length-2 vector (N m), got {value!r}")
+    return arr
+
+
+def initial_state(value) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"initial_state must be 8 finite numbers, got {value!r}") from None
+    if arr.shape != (8,) or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            "initial_state must be 8 finite numbers (theta, alpha, phi, beta, dtheta, dalpha, "
+            f"dphi, dbeta), got shape {arr.shape}"
+        )
+    return arr.copy()

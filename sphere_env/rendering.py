@@ -1,0 +1,86 @@
+"""Top-view rendering with pygame (imported only when rendering)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SIZE = 500
+MARGIN = 40
+
+
+class TopViewRenderer:
+    """Draws the path travelled, the reference, the sphere and two pendulum-angle dials."""
+
+    def __init__(self, render_mode: str, fps: int):
+        try:
+            import pygame
+        except ImportError as exc:  # pragma: no cover - depends on the install
+            raise ImportError(
+                "rendering needs pygame: pip install 'sphereroll[render]'"
+            ) from exc
+        self.pygame = pygame
+        self.render_mode = render_mode
+        self.fps = fps
+        pygame.init()
+        if render_mode == "human":
+            pygame.display.init()
+            self.window = pygame.display.set_mode((SIZE, SIZE))
+            pygame.display.set_caption("SphereRoll")
+        else:
+            self.window = None
+        self.surface = pygame.Surface((SIZE, SIZE))
+        self.clock = pygame.time.Clock()
+        self.font = pygame.font.Font(None, 20)
+
+    def draw(self, history, pendulum_angles, time: float, radius: float):
+        pg = self.pygame
+        surf = self.surface
+        surf.fill((250, 250, 250))
+        positions = np.array([h[0] for h in history]) if history else np.zeros((1, 2))
+        references = np.array([h[1] for h in history]) if history else np.zeros((1, 2))
+        pts = np.vstack([positions, references])
+        lo, hi = pts.min(axis=0) - 2 * radius, pts.max(axis=0) + 2 * radius
+        span = max(float(np.max(hi - lo)), 0.5)
+        center = (lo + hi) / 2
+        scale = (SIZE - 2 * MARGIN) / span
+
+        def to_px(p):
+            return (
+                int(SIZE / 2 + (p[0] - center[0]) * scale),
+                int(SIZE / 2 - (p[1] - center[1]) * scale),
+            )
+
+        # grid every 0.5 m
+        step = 0.5 if span < 5 else 2.0
+        for gx in np.arange(math.floor(lo[0] / step) * step, hi[0] + step, step):
+            pg.draw.line(surf, (225, 225, 225), to_px((gx, lo[1] - span)), to_px((gx, hi[1] + span)))
+        for gy in np.arange(math.floor(lo[1] / step) * step, hi[1] + step, step):
+            pg.draw.line(surf, (225, 225, 225), to_px((lo[0] - span, gy)), to_px((hi[0] + span, gy)))
+        if len(references) > 1:
+            pg.draw.lines(surf, (230, 120, 40), False, [to_px(p) for p in references], 2)
+        if len(positions) > 1:
+            pg.draw.lines(surf, (40, 90, 200), False, [to_px(p) for p in positions], 2)
+        pg.draw.circle(surf, (230, 120, 40), to_px(references[-1]), 5)
+        pg.draw.circle(surf, (40, 90, 200), to_px(positions[-1]), max(3, int(radius * scale)), 2)
+        # pendulum dials: angle from the downward vertical of each axis
+        for i, (angle, label) in enumerate(zip(pendulum_angles, ("alpha-theta", "beta-phi"))):
+            cx, cy, r = 40 + i * 80, SIZE - 45, 28
+            pg.draw.circle(surf, (200, 200, 200), (cx, cy), r, 1)
+            tip = (int(cx + r * math.sin(angle)), int(cy + r * math.cos(angle)))
+            pg.draw.line(surf, (60, 60, 60), (cx, cy), tip, 3)
+            surf.blit(self.font.render(label, True, (60, 60, 60)), (cx - 30, cy - r - 16))
+        surf.blit(self.font.render(f"t = {time:6.2f} s", True, (20, 20, 20)), (10, 10))
+        if self.render_mode == "human":
+            self.window.blit(surf, (0, 0))
+            pg.event.pump()
+            pg.display.flip()
+            self.clock.tick(self.fps)
+            return None
+        return np.transpose(np.array(pg.surfarray.pixels3d(surf)), (1, 0, 2)).copy()
+
+    def close(self):
+        if self.window is not None:
+            self.pygame.display.quit()
+        self.pygame.quit()

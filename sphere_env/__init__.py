@@ -4,6 +4,8 @@
 ``SphereRoll-v1`` (the corrected rolling model).
 """
 
+import importlib.util
+
 from gymnasium.envs.registration import register, registry
 
 from . import trajectories
@@ -22,3 +24,7 @@ for _id, _model in (("SphereRoll-v0", "paper"), ("SphereRoll-v1", "rolling")):
             vector_entry_point="sphere_env.vector:SphereRollVectorEnv",
             kwargs={"model": _model},
         )
+
+# The full 3D robot needs the optional [mujoco] extra.
+if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v0" not in registry:
+    register(id="SphereRoll3D-v0", entry_point="sphere_env.robot3d:SphereRoll3DEnv")

@@ -5,6 +5,7 @@
 """
 
 import importlib.util
+import warnings
 
 from gymnasium.envs.registration import register, registry
 
@@ -15,6 +16,10 @@ from .sphere_roll import Obs, SphereRollEnv
 
 __all__ = ["SphereParams", "SphereRollEnv", "Obs", "radius_of_curvature", "trajectories"]
 __version__ = "0.1.0"
+
+# v0 is not deprecated: it is the paper's printed model, kept on purpose next to the corrected
+# v1. Silence only Gymnasium's "out of date" notice for it.
+warnings.filterwarnings("ignore", message=r".*SphereRoll-v0 is out of date.*")
 
 for _id, _model in (("SphereRoll-v0", "paper"), ("SphereRoll-v1", "rolling")):
     if _id not in registry:

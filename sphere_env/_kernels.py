@@ -12,7 +12,18 @@ import numba
 import numpy as np
 
 from .dynamics import (
-    ALPHA, BETA, DALPHA, DBETA, DPHI, DTHETA, K_GX, K_GY, K_R, PHI, THETA, integrate_row,
+    ALPHA,
+    BETA,
+    DALPHA,
+    DBETA,
+    DPHI,
+    DTHETA,
+    K_GX,
+    K_GY,
+    K_R,
+    PHI,
+    THETA,
+    integrate_row,
 )
 
 # Observation layout (see SphereRollEnv's docstring).

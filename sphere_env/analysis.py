@@ -14,6 +14,10 @@ def radius_of_curvature(theta_dot, beta, params: SphereParams | None = None) -> 
 
     ``e = R dtheta^2 [Is - mp R l cos(beta) + R^2 (Ms + mp)] / (mp g l sin(beta))``
 
+    It solves the torque balance of eqs. (35) and (38) for ``phi = 0`` and a turning rate
+    ``Omega = R dtheta / e``, with the gyroscopic term as ``+Is Omega dtheta`` (the line just before
+    (39) prints it with a minus sign, which (39) itself does not follow).
+
     Parameters
     ----------
     theta_dot : array_like

@@ -194,7 +194,7 @@ def _axis_parts(q1, q2, w1, w2, k):
 
 
 def mass_matrix(q, params: SphereParams | None = None, model: str = "paper") -> np.ndarray:
-    """The 4x4 block-diagonal mass matrix ``M(q)`` of eq. (31), ``q = (theta, alpha, phi, beta)``."""
+    """The 4x4 block-diagonal mass matrix ``M(q)`` of eq. (31), q = (theta, alpha, phi, beta)."""
     k = model_constants(params, model)
     q = np.asarray(q, dtype=float)
     out = np.zeros((4, 4))

@@ -8,6 +8,7 @@ import numpy as np
 
 SIZE = 500
 MARGIN = 40
+GRID = (225, 225, 225)
 
 
 class TopViewRenderer:
@@ -55,9 +56,9 @@ class TopViewRenderer:
         # grid every 0.5 m
         step = 0.5 if span < 5 else 2.0
         for gx in np.arange(math.floor(lo[0] / step) * step, hi[0] + step, step):
-            pg.draw.line(surf, (225, 225, 225), to_px((gx, lo[1] - span)), to_px((gx, hi[1] + span)))
+            pg.draw.line(surf, GRID, to_px((gx, lo[1] - span)), to_px((gx, hi[1] + span)))
         for gy in np.arange(math.floor(lo[1] / step) * step, hi[1] + step, step):
-            pg.draw.line(surf, (225, 225, 225), to_px((lo[0] - span, gy)), to_px((hi[0] + span, gy)))
+            pg.draw.line(surf, GRID, to_px((lo[0] - span, gy)), to_px((hi[0] + span, gy)))
         if len(references) > 1:
             pg.draw.lines(surf, (230, 120, 40), False, [to_px(p) for p in references], 2)
         if len(positions) > 1:
@@ -65,7 +66,8 @@ class TopViewRenderer:
         pg.draw.circle(surf, (230, 120, 40), to_px(references[-1]), 5)
         pg.draw.circle(surf, (40, 90, 200), to_px(positions[-1]), max(3, int(radius * scale)), 2)
         # pendulum dials: angle from the downward vertical of each axis
-        for i, (angle, label) in enumerate(zip(pendulum_angles, ("alpha-theta", "beta-phi"))):
+        labels = ("alpha-theta", "beta-phi")
+        for i, (angle, label) in enumerate(zip(pendulum_angles, labels, strict=True)):
             cx, cy, r = 40 + i * 80, SIZE - 45, 28
             pg.draw.circle(surf, (200, 200, 200), (cx, cy), r, 1)
             tip = (int(cx + r * math.sin(angle)), int(cy + r * math.cos(angle)))

@@ -54,7 +54,8 @@ class SphereRollVectorEnv(VectorEnv):
         observation_noise: float = 0.0,
         parallel: bool | None = None,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        integer = isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool)
+        if not integer or num_envs < 1:
             raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
         if render_mode is not None:
             raise ValueError(

@@ -1,0 +1,44 @@
+"""A short demo rollout: ``python -m sphere_env.demo``.
+
+Drives SphereRoll-v0 (the paper's model) around the paper's circle (radius 1 m, period 20 s)
+with a crude proportional-derivative rule on the observation and prints the tracking error.
+The rule does not work on SphereRoll-v1, whose pendulum dynamics are unstable: see the LQR in
+``baselines``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import gymnasium as gym
+import numpy as np
+
+import sphere_env  # noqa: F401
+from sphere_env import Obs
+from sphere_env.trajectories import Circle
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Roll SphereRoll once and print the error.")
+    parser.add_argument("--env", default="SphereRoll-v0", choices=["SphereRoll-v0"])
+    parser.add_argument("--control-dt", type=float, default=0.01)
+    args = parser.parse_args()
+    env = gym.make(args.env, task=Circle(1.0, 20.0, center=(-1.0, 0.0)),
+                   control_dt=args.control_dt)
+    obs, info = env.reset(seed=0)
+    errors = []
+    done = False
+    while not done:
+        # push along the error: tau_y moves x (x = R phi), tau_x moves y (y = -R theta)
+        push = obs[Obs.POS_ERROR] * 2.0 + obs[Obs.VEL_ERROR] * 1.0
+        action = np.array([-push[1], push[0]])
+        obs, reward, terminated, truncated, info = env.step(np.clip(action, -1, 1))
+        errors.append(info["tracking_error"])
+        done = terminated or truncated
+    errors = np.array(errors)
+    print(f"{args.env}: {len(errors)} steps of {args.control_dt} s on a 1 m circle")
+    print(f"tracking error: RMS {np.sqrt(np.mean(errors**2)):.3f} m, max {errors.max():.3f} m")
+
+
+if __name__ == "__main__":
+    main()

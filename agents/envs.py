@@ -1,0 +1,197 @@
+"""Training environments: randomized ("mixed") tasks and SB3 vector envs of SphereRoll.
+
+``task="mixed"`` trains on all three built-in tasks at once. It is stratified rather than drawn
+per episode: :class:`MixedTaskVectorEnv` splits its sub-envs into one native SphereRoll vector
+env per task (``step``, ``line``, ``circle``, as even as possible), so every batch holds the
+three tasks in fixed proportion while each sub-env still draws a new random path of its task at
+every reset. Nothing in ``sphere_env`` changes; each group runs at native speed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+
+import sphere_env  # noqa: F401  (registers the env ids)
+from sphere_env.trajectories import TASKS
+
+from .vec_adapter import GymnasiumVecEnvAdapter
+
+__all__ = ["MixedTaskVectorEnv", "TRAIN_TASKS", "make_vector_env", "make_sb3_env"]
+
+#: Values of ``task`` accepted by the training tools.
+TRAIN_TASKS = (*TASKS, "mixed")
+
+
+def check_task(task: str) -> str:
+    if task not in TRAIN_TASKS:
+        raise ValueError(f"task must be one of {TRAIN_TASKS}, got {task!r}")
+    return task
+
+
+def _split(n: int, parts: int) -> list[int]:
+    return [n // parts + (1 if k < n % parts else 0) for k in range(parts)]
+
+
+class MixedTaskVectorEnv(VectorEnv):
+    """Sub-envs of several tasks side by side: one native vector env per task.
+
+    Parameters
+    ----------
+    env_id : str
+        A SphereRoll id with a vector entry point, e.g. ``"SphereRoll-v1"``.
+    num_envs : int
+        Total sub-envs, at least ``len(tasks)``; split as evenly as possible, in the order of
+        ``tasks`` (sub-envs ``0 .. n0-1`` run ``tasks[0]`` and so on).
+    tasks : sequence of str
+        Task names, default ``("step", "line", "circle")``.
+    **kwargs
+        Passed to every group's ``gym.make_vec`` (``control_dt``, ``params``, ...).
+
+    Notes
+    -----
+    ``reset(seed=s)`` seeds global sub-env ``i`` with ``s + i``. Autoreset mode is
+    ``NEXT_STEP``, as in each group. ``reset(options={"reset_mask": m})`` resets the groups
+    whose sub-envs are all in ``m`` (a group's sub-envs share one episode length, so they finish
+    together); a mask that splits a group raises ``ValueError``.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, env_id: str, num_envs: int, tasks=TASKS, **kwargs):
+        tasks = tuple(tasks)
+        for task in tasks:
+            if task not in TASKS:
+                raise ValueError(f"tasks must be drawn from {TASKS}, got {task!r}")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or (
+            num_envs < len(tasks)
+        ):
+            raise ValueError(
+                f"num_envs must be an integer >= len(tasks) = {len(tasks)}, got {num_envs!r}"
+            )
+        self.tasks = tasks
+        self.num_envs = int(num_envs)
+        self.groups = [
+            gym.make_vec(env_id, num_envs=n, task=task, **kwargs)
+            for task, n in zip(tasks, _split(self.num_envs, len(tasks)), strict=True)
+        ]
+        bounds = np.cumsum([0] + [g.num_envs for g in self.groups])
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self.task_of_env = np.repeat(np.array(tasks), [g.num_envs for g in self.groups])
+        first = self.groups[0]
+        self.single_observation_space = first.single_observation_space
+        self.single_action_space = first.single_action_space
+        self.observation_space = gym.vector.utils.batch_space(
+            self.single_observation_space, self.num_envs
+        )
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+        self.control_dt = getattr(first, "control_dt", None)
+
+    def _merge(self, results):
+        obs = np.concatenate([r[0] for r in results])
+        info = self._merge_infos([r[-1] for r in results])
+        if len(results[0]) == 2:
+            return obs, info
+        rewards, terminated, truncated = (
+            np.concatenate([r[k] for r in results]) for k in (1, 2, 3)
+        )
+        return obs, rewards, terminated, truncated, info
+
+    def _merge_infos(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
+        merged: dict[str, Any] = {}
+        keys = set().union(*infos)
+        for key in keys:
+            if key.startswith("_") and key[1:] in keys:
+                continue
+            parts, masks = [], []
+            for info, group in zip(infos, self.groups, strict=True):
+                n = group.num_envs
+                if key in info:
+                    parts.append(np.asarray(info[key]))
+                    masks.append(np.asarray(info.get(f"_{key}", np.ones(n, dtype=bool))))
+                else:
+                    parts.append(None)
+                    masks.append(np.zeros(n, dtype=bool))
+            template = next(p for p in parts if p is not None)
+            parts = [
+                np.zeros((g.num_envs, *template.shape[1:]), template.dtype) if p is None else p
+                for p, g in zip(parts, self.groups, strict=True)
+            ]
+            merged[key] = np.concatenate(parts)
+            merged[f"_{key}"] = np.concatenate(masks)
+        return merged
+
+    def _seeds(self, seed) -> list:
+        if seed is None:
+            return [None] * len(self.groups)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            return [[int(seed) + i for i in range(s.start, s.stop)] for s in self.slices]
+        seed = list(seed)
+        if len(seed) != self.num_envs:
+            raise ValueError(
+                f"seed must be an int, None or a list of {self.num_envs} seeds, got {seed!r}"
+            )
+        return [seed[s] for s in self.slices]
+
+    def reset(self, *, seed=None, options: dict[str, Any] | None = None):
+        options = {} if options is None else dict(options)
+        mask = options.pop("reset_mask", None)
+        seeds = self._seeds(seed)
+        if mask is None:
+            pairs = zip(self.groups, seeds, strict=True)
+            results = [g.reset(seed=s, options=options or None) for g, s in pairs]
+            return self._merge(results)
+        mask = np.asarray(mask)
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},)")
+        obs = np.zeros((self.num_envs, *self.single_observation_space.shape), np.float32)
+        infos = []
+        for group, sl, s in zip(self.groups, self.slices, seeds, strict=True):
+            part = mask[sl]
+            if part.all():
+                group_obs, info = group.reset(seed=s, options=options or None)
+                obs[sl] = group_obs
+            elif part.any():
+                raise ValueError(
+                    "reset_mask must cover whole task groups of MixedTaskVectorEnv, got "
+                    f"{mask.tolist()}"
+                )
+            else:
+                info = {}
+            infos.append(info)
+        return obs, self._merge_infos(infos)
+
+    def step(self, actions):
+        actions = np.asarray(actions)
+        if actions.shape[0] != self.num_envs:
+            raise ValueError(
+                f"actions must have shape ({self.num_envs}, 2), got {actions.shape}"
+            )
+        pairs = zip(self.groups, self.slices, strict=True)
+        return self._merge([g.step(actions[sl]) for g, sl in pairs])
+
+    def close_extras(self, **kwargs):
+        for group in self.groups:
+            group.close()
+
+
+def make_vector_env(env_id: str, task: str, num_envs: int, **kwargs) -> VectorEnv:
+    """A Gymnasium vector env of ``env_id`` running ``task`` (``"mixed"`` included)."""
+    check_task(task)
+    if task == "mixed":
+        return MixedTaskVectorEnv(env_id, num_envs, **kwargs)
+    return gym.make_vec(env_id, num_envs=num_envs, task=task, **kwargs)
+
+
+def make_sb3_env(env_id: str, task: str, num_envs: int, monitor: bool = True,
+                 **kwargs) -> VecEnv:
+    """An SB3 ``VecEnv`` (adapter, optionally with ``VecMonitor``) of :func:`make_vector_env`."""
+    env: VecEnv = GymnasiumVecEnvAdapter(make_vector_env(env_id, task, num_envs, **kwargs))
+    if monitor:
+        env = VecMonitor(env)
+    return env

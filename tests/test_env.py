@@ -319,3 +319,26 @@ def test_radius_of_curvature_eq39():
     t2 = i_s * omega * td
     assert t1 == pytest.approx(t2, rel=1e-9)
     assert math.isinf(sphere_env.radius_of_curvature(1.0, 0.0))
+
+
+def test_any_finite_action_keeps_output_in_bounds():
+    """Property: whatever finite actions arrive, observations stay in the space, rewards finite."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    env = SphereRollEnv(model="rolling", task="circle", control_dt=0.15)
+    finite = st.floats(-1e6, 1e6, allow_nan=False)
+
+    @settings(max_examples=40, deadline=None)
+    @given(seed=st.integers(0, 2**31 - 1), actions=st.lists(st.tuples(finite, finite),
+                                                           min_size=1, max_size=30))
+    def check(seed, actions):
+        obs, _ = env.reset(seed=seed)
+        assert env.observation_space.contains(obs)
+        for action in actions:
+            obs, reward, terminated, _, info = env.step(np.array(action))
+            assert env.observation_space.contains(obs)
+            assert math.isfinite(reward) and not terminated
+            assert np.all(np.abs(info["torque"]) <= 2.5)
+
+    check()

@@ -146,3 +146,13 @@ def test_render_rgb_array_top_view():
     assert np.any((frame[..., 0] > 200) & (frame[..., 2] < 80))
     assert np.any((frame[..., 2] > 180) & (frame[..., 0] < 80))
     env.close()
+
+
+def test_render_human_mode_runs_headless():
+    pytest.importorskip("pygame")
+    env = SphereRollEnv(render_mode="human", control_dt=0.1)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(2))
+    assert env.render() is None
+    env.close()

@@ -1,0 +1,29 @@
+# PPO hyperparameters for agents.train, rl-zoo style: one entry per env id.
+# Extensions of agents.train beyond SB3's PPO arguments:
+#   n_envs, n_timesteps, policy, normalize (VecNormalize keyword arguments or false),
+#   gamma_horizon: time constant in s; gamma = exp(-control_dt / gamma_horizon) unless gamma
+#   is given, so the discounting means the same time span at every control period.
+#   learning_rate: a number or "lin_<x>" (linear decay from x to 0).
+#   policy_kwargs.activation_fn: "tanh", "relu" or "elu".
+SphereRoll-v1: &sphere
+  n_envs: 64
+  n_timesteps: 6.0e+6
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  gamma_horizon: 4.0
+  n_steps: 128
+  batch_size: 2048
+  n_epochs: 10
+  learning_rate: lin_5.0e-4
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [128, 128]}
+    activation_fn: tanh
+    log_std_init: -1.5
+    ortho_init: true
+
+SphereRoll-v0: *sphere

@@ -1,0 +1,424 @@
+"""Train a PPO or SAC agent on SphereRoll: one readable script, CleanRL style.
+
+Usage::
+
+    python -m agents.train --algo ppo --env SphereRoll-v1 --task mixed --control-dt 0.1 \\
+        --timesteps 2000000 --seed 0 --out runs/ppo_v1_0.1
+
+Hyperparameters come from ``agents/hyperparams/{algo}.yml`` (rl-zoo style, keyed by env id)
+and can be overridden with ``--hyperparams key=value ...`` (values parsed as YAML; dotted keys
+reach into dicts, e.g. ``policy_kwargs.log_std_init=-1``). The run directory ``--out`` gets:
+
+- ``run.json``: the arguments, the resolved hyperparameters, the command, steps and wall time;
+- ``best_model.zip`` (+ ``best_vecnormalize.pkl``, ``best.json``): the best policy so far on a
+  fixed set of evaluation episodes (EvalCallback);
+- ``final_model.zip`` (+ ``final_vecnormalize.pkl``);
+- ``checkpoints/``: model, VecNormalize statistics and (SAC) replay buffer every
+  ``--checkpoint-freq`` steps; ``--resume`` goes on from the latest, so an interrupted run
+  loses at most one interval;
+- ``tb/`` with ``--tensorboard``.
+
+``--export DIR`` writes the best policy as a shipped agent (``agents.pretrained``): torch
+weights and JSON metadata, loadable without unpickling.
+
+The same seed gives the same run (same env seeds, same torch and numpy generators, one torch
+thread).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import re
+import shlex
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.callbacks import (
+    BaseCallback,
+    CallbackList,
+    CheckpointCallback,
+    EvalCallback,
+)
+from stable_baselines3.common.utils import set_random_seed
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
+
+from .envs import TRAIN_TASKS, check_task, make_sb3_env
+
+ALGOS = {"ppo": PPO, "sac": SAC}
+HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
+ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
+# Keys of the YAML files that agents.train uses itself rather than passing to the algorithm.
+OWN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "gamma_horizon", "reward_scale")
+
+
+@dataclass
+class Args:
+    """Command-line arguments of ``python -m agents.train``."""
+
+    algo: str = field(metadata={"help": "ppo or sac"})
+    env: str = field(default="SphereRoll-v1", metadata={"help": "env id"})
+    task: str = field(default="mixed", metadata={"help": f"one of {TRAIN_TASKS}"})
+    control_dt: float = field(default=0.1, metadata={"help": "control period, s"})
+    timesteps: int | None = field(
+        default=None, metadata={"help": "total env steps (default: n_timesteps of the YAML)"}
+    )
+    seed: int = field(default=0, metadata={"help": "random seed"})
+    out: str = field(default="runs/train", metadata={"help": "run directory"})
+    hyperparams: list[str] = field(
+        default_factory=list, metadata={"help": "overrides key=value (YAML values)"}
+    )
+    hyperparams_file: str | None = field(
+        default=None, metadata={"help": "YAML file (default agents/hyperparams/<algo>.yml)"}
+    )
+    n_envs: int | None = field(default=None, metadata={"help": "override n_envs of the YAML"})
+    eval_freq: int = field(
+        default=50_000, metadata={"help": "env steps between evaluations (0: none)"}
+    )
+    eval_episodes: int = field(default=12, metadata={"help": "episodes per evaluation"})
+    checkpoint_freq: int = field(
+        default=100_000, metadata={"help": "env steps between checkpoints (0: none)"}
+    )
+    resume: bool = field(default=False, metadata={"help": "go on from the latest checkpoint"})
+    tensorboard: bool = field(default=False, metadata={"help": "TensorBoard logs in OUT/tb"})
+    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+    export: str | None = field(
+        default=None, metadata={"help": "write the best policy as a shipped agent into DIR"}
+    )
+    threads: int = field(default=1, metadata={"help": "torch threads"})
+    verbose: int = field(default=0, metadata={"help": "SB3 verbosity"})
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    """Build an argparse parser from :class:`Args` and parse ``argv``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.train", description=__doc__.split("\n\n")[0]
+    )
+    types = {"str": str, "float": float, "int": int, "int | None": int, "str | None": str}
+    for f in dataclasses.fields(Args):
+        flag = "--" + f.name.replace("_", "-")
+        kwargs: dict[str, Any] = {"help": f.metadata.get("help", "")}
+        if f.type == "bool":
+            kwargs.update(action=argparse.BooleanOptionalAction, default=f.default)
+        elif f.type == "list[str]":
+            kwargs.update(nargs="*", default=[], metavar="KEY=VALUE")
+        else:
+            kwargs["type"] = types[f.type]
+            if f.default is dataclasses.MISSING:
+                kwargs["required"] = True
+            else:
+                kwargs["default"] = f.default
+        parser.add_argument(flag, **kwargs)
+    ns = parser.parse_args(argv)
+    args = Args(**vars(ns))
+    check_args(args)
+    return args
+
+
+def check_args(args: Args) -> None:
+    """Raise ``ValueError`` naming the first bad argument."""
+    if args.algo not in ALGOS:
+        raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {args.algo!r}")
+    check_task(args.task)
+    if not (isinstance(args.control_dt, (int, float)) and args.control_dt > 0):
+        raise ValueError(f"control_dt must be a time in (0, inf) s, got {args.control_dt!r}")
+    if args.timesteps is not None and args.timesteps < 1:
+        raise ValueError(f"timesteps must be an integer >= 1, got {args.timesteps!r}")
+    for name in ("eval_freq", "checkpoint_freq"):
+        if getattr(args, name) < 0:
+            raise ValueError(f"{name} must be >= 0, got {getattr(args, name)!r}")
+    if args.eval_episodes < 1:
+        raise ValueError(f"eval_episodes must be >= 1, got {args.eval_episodes!r}")
+
+
+# -- hyperparameters ------------------------------------------------------------------------
+def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The YAML entry of ``env_id`` in ``path`` (default ``agents/hyperparams/<algo>.yml``)."""
+    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    with open(path) as fh:
+        table = yaml.safe_load(fh)
+    if env_id not in table:
+        raise ValueError(
+            f"env must be one of {sorted(table)} (the entries of {path}), got {env_id!r}"
+        )
+    return dict(table[env_id])
+
+
+def apply_overrides(hp: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """``key=value`` overrides (YAML values, dotted keys into nested dicts) applied to a copy."""
+    hp = json.loads(json.dumps(hp))
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"hyperparams must be key=value items, got {item!r}")
+        key, value = item.split("=", 1)
+        target = hp
+        *parents, last = key.split(".")
+        for part in parents:
+            target = target.setdefault(part, {})
+            if not isinstance(target, dict):
+                raise ValueError(f"hyperparams key {key!r}: {part!r} is not a dict")
+        target[last] = yaml.safe_load(value)
+    return hp
+
+
+def linear_schedule(initial: float):
+    """Linear decay from ``initial`` to 0 over training (SB3 passes progress 1 -> 0)."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, dict]:
+    """Split the YAML entry into (agents.train settings, algorithm keyword arguments)."""
+    own = {key: hp[key] for key in OWN_KEYS if key in hp}
+    kwargs = {key: value for key, value in hp.items() if key not in OWN_KEYS}
+    if "gamma" not in kwargs and "gamma_horizon" in own:
+        kwargs["gamma"] = round(math.exp(-control_dt / float(own["gamma_horizon"])), 6)
+    for key in ("learning_rate", "clip_range"):
+        value = kwargs.get(key)
+        if isinstance(value, str):
+            match = re.fullmatch(r"lin_([0-9.eE+-]+)", value)
+            if not match:
+                raise ValueError(f"{key} must be a number or 'lin_<number>', got {value!r}")
+            kwargs[key] = linear_schedule(float(match.group(1)))
+    policy_kwargs = dict(kwargs.get("policy_kwargs") or {})
+    if "activation_fn" in policy_kwargs:
+        name = policy_kwargs["activation_fn"]
+        if name not in ACTIVATIONS:
+            raise ValueError(f"activation_fn must be one of {sorted(ACTIVATIONS)}, got {name!r}")
+        policy_kwargs["activation_fn"] = ACTIVATIONS[name]
+    kwargs["policy_kwargs"] = policy_kwargs
+    return own, kwargs
+
+
+# -- environments ---------------------------------------------------------------------------
+class VecRewardScale(VecEnvWrapper):
+    """Multiply rewards by a constant (SAC's entropy bonus competes with the reward scale)."""
+
+    def __init__(self, venv: VecEnv, scale: float):
+        super().__init__(venv)
+        self.scale = float(scale)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        return obs, rewards * self.scale, dones, infos
+
+
+def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
+    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt)
+    # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
+    # syncs VecNormalize statistics through them).
+    env = VecRewardScale(env, own.get("reward_scale", 1.0))
+    normalize = own.get("normalize")
+    if normalize:
+        norm = dict(normalize) if isinstance(normalize, dict) else {}
+        if not training:
+            norm["norm_reward"] = False
+        env = VecNormalize(env, gamma=gamma, training=training, **norm)
+    return env
+
+
+class FixedSeedEvalCallback(EvalCallback):
+    """EvalCallback on the same evaluation episodes every time (eval env reseeded first).
+
+    It also stores VecNormalize statistics and ``best.json`` beside ``best_model.zip``.
+    """
+
+    def __init__(self, *args, eval_seed: int, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.eval_seed = eval_seed
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self.eval_env.seed(self.eval_seed)
+        return super()._on_step()
+
+
+class SaveBestExtras(BaseCallback):
+    """Called on a new best model: save VecNormalize statistics and ``best.json``."""
+
+    def __init__(self, out: Path):
+        super().__init__()
+        self.out = out
+
+    def _on_step(self) -> bool:
+        env = self.model.get_vec_normalize_env()
+        if env is not None:
+            env.save(str(self.out / "best_vecnormalize.pkl"))
+        parent = self.parent
+        (self.out / "best.json").write_text(
+            json.dumps(
+                {"mean_reward": float(parent.best_mean_reward), "timesteps": self.num_timesteps}
+            )
+        )
+        return True
+
+
+def latest_checkpoint(ckpt_dir: Path) -> tuple[int, Path] | None:
+    """``(steps, path)`` of the newest ``model_<steps>_steps.zip`` in ``ckpt_dir``."""
+    found = []
+    for path in ckpt_dir.glob("model_*_steps.zip"):
+        match = re.fullmatch(r"model_(\d+)_steps\.zip", path.name)
+        if match:
+            found.append((int(match.group(1)), path))
+    return max(found) if found else None
+
+
+def seed_everything(seed: int, threads: int) -> None:
+    torch.set_num_threads(threads)
+    set_random_seed(seed)
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+
+# -- main -----------------------------------------------------------------------------------
+def train(args: Args, command: str | None = None,
+          callbacks: list[BaseCallback] | None = None) -> dict[str, Any]:
+    """Run one training; returns the run record also written to ``OUT/run.json``.
+
+    ``command`` is recorded as the training command (default: built from ``args``);
+    ``callbacks`` are added to the evaluation and checkpoint callbacks.
+    """
+    check_args(args)
+    start = time.time()
+    hp = apply_overrides(load_hyperparams(args.algo, args.env, args.hyperparams_file),
+                         args.hyperparams)
+    own, kwargs = resolve_hyperparams(hp, args.control_dt)
+    seed_everything(args.seed, args.threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt_dir = out / "checkpoints"
+    n_envs = int(args.n_envs or own.get("n_envs", 1))
+    total = int(args.timesteps or float(own.get("n_timesteps", 1e5)))
+    gamma = kwargs.get("gamma", 0.99)
+    algo_cls = ALGOS[args.algo]
+
+    env = build_env(args, own, n_envs, gamma, training=True)
+    record_path = out / "run.json"
+    record: dict[str, Any] = {}
+    resumed_from = latest_checkpoint(ckpt_dir) if args.resume else None
+    if args.resume and record_path.exists():
+        record = json.loads(record_path.read_text())
+    if resumed_from is not None:
+        steps, path = resumed_from
+        vecnorm = ckpt_dir / f"model_vecnormalize_{steps}_steps.pkl"
+        if isinstance(env, VecNormalize) and vecnorm.exists():
+            env = VecNormalize.load(str(vecnorm), env.venv)
+        model = algo_cls.load(str(path), env=env, device="cpu")
+        buffer = ckpt_dir / f"model_replay_buffer_{steps}_steps.pkl"
+        if hasattr(model, "replay_buffer") and buffer.exists():
+            model.load_replay_buffer(str(buffer))
+        model.set_random_seed(args.seed + steps)
+    else:
+        model = algo_cls(
+            own.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
+            verbose=args.verbose,
+            tensorboard_log=str(out / "tb") if args.tensorboard else None,
+            **kwargs,
+        )
+    done_steps = model.num_timesteps
+
+    eval_env = build_env(args, own, 3, gamma, training=False)
+    callbacks = list(callbacks or [])
+    if args.eval_freq > 0:
+        eval_cb = FixedSeedEvalCallback(
+            eval_env, eval_seed=10_000 + args.seed,
+            n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
+            best_model_save_path=str(out), log_path=str(out), deterministic=True,
+            callback_on_new_best=SaveBestExtras(out), verbose=0,
+        )
+        best_json = out / "best.json"
+        if args.resume and best_json.exists():
+            eval_cb.best_mean_reward = json.loads(best_json.read_text())["mean_reward"]
+        callbacks.append(eval_cb)
+    if args.checkpoint_freq > 0:
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(1, args.checkpoint_freq // n_envs), save_path=str(ckpt_dir),
+                name_prefix="model", save_replay_buffer=True, save_vecnormalize=True,
+            )
+        )
+    if command is None:
+        command = command_line(args)
+    remaining = max(0, total - done_steps)
+    if remaining > 0:
+        model.learn(
+            total_timesteps=remaining, callback=CallbackList(callbacks),
+            reset_num_timesteps=resumed_from is None, progress_bar=args.progress,
+            tb_log_name=args.algo,
+        )
+    model.save(str(out / "final_model.zip"))
+    if isinstance(model.get_env(), VecNormalize):
+        model.get_env().save(str(out / "final_vecnormalize.pkl"))
+    if not (out / "best_model.zip").exists():  # no evaluation ran: the final model is the best
+        model.save(str(out / "best_model.zip"))
+        if isinstance(model.get_env(), VecNormalize):
+            model.get_env().save(str(out / "best_vecnormalize.pkl"))
+
+    wall = time.time() - start
+    sessions = record.get("sessions", [])
+    sessions.append({"from_steps": done_steps, "to_steps": model.num_timesteps,
+                     "wall_time_s": round(wall, 1), "resumed": resumed_from is not None})
+    record = {
+        "args": dataclasses.asdict(args),
+        "command": record.get("command", command),
+        "hyperparams": hp,
+        "gamma": gamma,
+        "n_envs": n_envs,
+        "timesteps": int(model.num_timesteps),
+        "seed": args.seed,
+        "wall_time_s": round(sum(s["wall_time_s"] for s in sessions), 1),
+        "sessions": sessions,
+        "torch_threads": torch.get_num_threads(),
+    }
+    record_path.write_text(json.dumps(record, indent=2))
+    env.close()
+    eval_env.close()
+    if args.export:
+        from .pretrained import export_run
+
+        export_run(out, args.export)
+    return record
+
+
+def command_line(args: Args) -> str:
+    """The ``python -m agents.train`` command that gives ``args``."""
+    parts = ["python -m agents.train"]
+    for f in dataclasses.fields(Args):
+        value = getattr(args, f.name)
+        flag = "--" + f.name.replace("_", "-")
+        if f.default is not dataclasses.MISSING and value == f.default:
+            continue
+        if isinstance(value, bool):
+            parts.append(flag if value else "--no-" + flag[2:])
+        elif isinstance(value, list):
+            parts += [flag, *(shlex.quote(v) for v in value)] if value else []
+        elif value is not None:
+            parts += [flag, shlex.quote(str(value))]
+    return " ".join(parts)
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        args = parse_args(argv)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    record = train(args, "python -m agents.train " + " ".join(shlex.quote(a) for a in argv))
+    print(json.dumps({k: record[k] for k in ("timesteps", "wall_time_s", "seed")}))
+
+
+if __name__ == "__main__":
+    main()

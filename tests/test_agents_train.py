@@ -1,0 +1,117 @@
+"""agents.train: smoke runs, determinism, resume after an interruption, argument checks."""
+
+import shlex
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+torch = pytest.importorskip("torch")
+
+from stable_baselines3 import PPO, SAC  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+
+from agents import train as tr  # noqa: E402
+
+TINY = {
+    "ppo": ["n_steps=32", "batch_size=48", "n_epochs=2",
+            "policy_kwargs.net_arch={pi: [16], vf: [16]}"],
+    "sac": ["learning_starts=60", "batch_size=32", "buffer_size=2000", "gradient_steps=1",
+            "policy_kwargs.net_arch=[16]"],
+}
+
+
+def _args(tmp_path, algo, name="run", **kw):
+    base = dict(algo=algo, env="SphereRoll-v1", task="mixed", control_dt=0.15, timesteps=288,
+                seed=3, out=str(tmp_path / name), hyperparams=TINY[algo], n_envs=3,
+                eval_freq=144, eval_episodes=3, checkpoint_freq=96, progress=False)
+    base.update(kw)
+    return tr.Args(**base)
+
+
+def _params(run_dir, algo):
+    model = {"ppo": PPO, "sac": SAC}[algo].load(str(run_dir / "final_model.zip"), device="cpu")
+    return torch.cat([p.detach().flatten() for p in model.policy.parameters()])
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_training_smoke_and_determinism(tmp_path, algo):
+    rec = tr.train(_args(tmp_path, algo, "a"))
+    assert rec["timesteps"] >= 288
+    assert rec["gamma"] == pytest.approx(np.exp(-0.15 / 4.0), abs=1e-6)  # gamma_horizon
+    out = tmp_path / "a"
+    for name in ("best_model.zip", "best_vecnormalize.pkl", "final_model.zip", "run.json",
+                 "best.json", "evaluations.npz"):
+        assert (out / name).exists(), name
+    assert tr.latest_checkpoint(out / "checkpoints")[0] == 288
+    if algo == "sac":
+        assert (out / "checkpoints" / "model_replay_buffer_288_steps.pkl").exists()
+    tr.train(_args(tmp_path, algo, "b"))
+    tr.train(_args(tmp_path, algo, "c", seed=4))
+    a, b, c = (_params(tmp_path / n, algo) for n in "abc")
+    assert torch.equal(a, b)  # same seed: the very same network
+    assert not torch.equal(a, c)
+
+
+class _Interrupt(BaseCallback):
+    def __init__(self, at):
+        super().__init__()
+        self.at = at
+
+    def _on_step(self):
+        if self.num_timesteps >= self.at:
+            raise KeyboardInterrupt
+        return True
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_resume_after_interruption(tmp_path, algo):
+    args = _args(tmp_path, algo, eval_freq=0, timesteps=384)
+    with pytest.raises(KeyboardInterrupt):
+        tr.train(args, callbacks=[_Interrupt(at=240)])
+    ckpt = tr.latest_checkpoint(tmp_path / "run" / "checkpoints")
+    assert ckpt[0] == 192  # the last checkpoint before the interruption
+    rec = tr.train(_args(tmp_path, algo, eval_freq=0, timesteps=384, resume=True))
+    assert rec["sessions"][-1]["from_steps"] == 192
+    assert rec["sessions"][-1]["resumed"]
+    assert rec["timesteps"] == 384
+    if algo == "sac":  # the replay buffer came back with the model
+        model = SAC.load(str(tmp_path / "run" / "final_model.zip"))
+        assert model.num_timesteps == 384
+
+
+def test_overrides_and_schedules():
+    hp = tr.apply_overrides({"a": 1, "policy_kwargs": {"x": 1}},
+                            ["a=2.5", "policy_kwargs.log_std_init=-1", "b={c: [1, 2]}"])
+    assert hp == {"a": 2.5, "policy_kwargs": {"x": 1, "log_std_init": -1}, "b": {"c": [1, 2]}}
+    own, kw = tr.resolve_hyperparams(
+        {"n_envs": 4, "gamma_horizon": 2.0, "learning_rate": "lin_1e-3",
+         "policy_kwargs": {"activation_fn": "relu"}}, control_dt=0.1)
+    assert own == {"n_envs": 4, "gamma_horizon": 2.0}
+    assert kw["gamma"] == pytest.approx(np.exp(-0.05))
+    assert kw["learning_rate"](0.5) == pytest.approx(5e-4)
+    assert kw["policy_kwargs"]["activation_fn"] is torch.nn.ReLU
+    with pytest.raises(ValueError, match="hyperparams"):
+        tr.apply_overrides({}, ["novalue"])
+    with pytest.raises(ValueError, match="activation_fn"):
+        tr.resolve_hyperparams({"policy_kwargs": {"activation_fn": "swish"}}, 0.1)
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--algo", "dqn"], "algo must be one of"),
+        (["--algo", "ppo", "--task", "spiral"], "task must be one of"),
+        (["--algo", "ppo", "--control-dt", "-1"], "control_dt"),
+        (["--algo", "ppo", "--env", "CartPole-v1"], "env must be"),
+    ],
+)
+def test_bad_arguments_raise_value_error(argv, match):
+    with pytest.raises(ValueError, match=match):
+        tr.train(tr.parse_args(argv))
+
+
+def test_command_line_round_trip(tmp_path):
+    args = _args(tmp_path, "ppo")
+    again = tr.parse_args(shlex.split(tr.command_line(args))[3:])
+    assert again == args

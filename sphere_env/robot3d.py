@@ -78,7 +78,8 @@ QVEL_ALPHA, QVEL_BETA = 6, 7
 # aux layout of the observation kernel.
 AUX_X, AUX_Y, AUX_ERR, AUX_HEADING, AUX_TILT, AUX_SLIP = range(6)
 AUX_ANG_X, AUX_ANG_Y, AUX_RATE_X, AUX_RATE_Y, AUX_VX, AUX_VY = range(6, 12)
-AUX3D_DIM = 12
+AUX_TILT_FORWARD, AUX_TILT_SIDE = 12, 13
+AUX3D_DIM = 14
 
 # Reset is refused for a penetration settling that takes longer than this (s).
 _SETTLE_TIME = 0.5
@@ -285,7 +286,8 @@ def _observe3d(qpos, qvel, ref, obs, aux):
     aux[0] = px
     aux[1] = py
     aux[2] = math.sqrt(ex * ex + ey * ey)
-    aux[3] = math.atan2(r10, r00)  # heading: the axle's direction on the ground
+    heading = math.atan2(r10, r00)
+    aux[3] = heading  # the axle's direction on the ground
     aux[4] = math.asin(min(1.0, max(-1.0, r20)))  # axle tilt above the horizontal
     # velocity of the shell point on the floor below the centre (rolling: zero)
     sx = vx - pz * wy
@@ -297,6 +299,12 @@ def _observe3d(qpos, qvel, ref, obs, aux):
     aux[9] = rate_y
     aux[10] = vx
     aux[11] = vy
+    # pendulum angles in the heading frame (x along the axle's ground projection)
+    ch, sh = math.cos(heading), math.sin(heading)
+    hx = ch * ux + sh * uy
+    hy = -sh * ux + ch * uy
+    aux[12] = math.atan2(hy, -uz)
+    aux[13] = math.atan2(-hx, math.sqrt(hy * hy + uz * uz))
 
 
 class SphereRoll3DEnv(gym.Env):
@@ -374,7 +382,9 @@ class SphereRoll3DEnv(gym.Env):
     extras ``heading`` (rad, the axle's direction on the ground measured from the x axis; 0 at
     reset), ``axle_tilt`` (rad, the axle's angle above the horizontal), ``slip_speed`` (m/s,
     the horizontal velocity of the shell point on the floor below the centre),
-    ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical), ``qpos`` and
+    ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical),
+    ``pendulum_tilt`` (rad, the pendulum's angles ``(a_x, a_y)`` from the vertical as above but
+    in the heading frame, whose x axis is the axle's ground projection), ``qpos`` and
     ``qvel`` (MuJoCo's state).
 
     ## Arguments
@@ -457,7 +467,11 @@ class SphereRoll3DEnv(gym.Env):
         self.mj_model = build_model(self.params, self.physics_dt)
         self.mj_data = mujoco.MjData(self.mj_model)
         self._target_mocap = self.mj_model.body("target").mocapid[0]
-        self._bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        # MuJoCo's "the simulation is unstable" warnings (it then resets or zeroes inputs)
+        self._bad_warnings = [
+            int(getattr(mujoco.mjtWarning, name))
+            for name in ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADCTRL")
+        ]
         self.contact_height = self._settled_height()
 
         self._obs = np.zeros(_kernels.OBS_DIM)
@@ -479,7 +493,7 @@ class SphereRoll3DEnv(gym.Env):
         steps = max(1, round(_SETTLE_TIME / self.physics_dt))
         mujoco.mj_step(self.mj_model, data, steps)
         height = float(data.qpos[2])
-        if not math.isfinite(height) or abs(height - self.params.radius) > 0.01 * self.params.radius:
+        if not math.isfinite(height) or abs(height - self.params.radius) > 0.01 * height:
             raise RuntimeError(f"the resting robot did not settle on the floor (height {height})")
         return height
 
@@ -531,11 +545,11 @@ class SphereRoll3DEnv(gym.Env):
         self._torque[1] = ay * max_torque
         model, data = self.mj_model, self.mj_data
         qpos0, qvel0 = data.qpos.copy(), data.qvel.copy()
-        bad_before = data.warning[self._bad_qacc].number
+        bad_before = self._warning_count()
         data.ctrl[0] = self._torque[0] + self.disturbance_torque[0]
         data.ctrl[1] = self._torque[1] + self.disturbance_torque[1]
         mujoco.mj_step(model, data, self.substeps)
-        finite = data.warning[self._bad_qacc].number == bad_before and bool(
+        finite = self._warning_count() == bad_before and bool(
             np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
         )
         if not finite:  # keep the last finite state
@@ -556,6 +570,10 @@ class SphereRoll3DEnv(gym.Env):
         terminated = not finite
         truncated = self._steps >= self.max_steps
         return self._observation(), float(reward), terminated, truncated, self._info()
+
+    def _warning_count(self) -> int:
+        warning = self.mj_data.warning
+        return sum(warning[i].number for i in self._bad_warnings)
 
     def _reference(self, t: float) -> None:
         pp = self._path_params
@@ -596,6 +614,7 @@ class SphereRoll3DEnv(gym.Env):
             "axle_tilt": float(aux[AUX_TILT]),
             "slip_speed": float(aux[AUX_SLIP]),
             "yaw_rate": float(self.shell_angular_velocity[2]),
+            "pendulum_tilt": aux[AUX_TILT_FORWARD:AUX_TILT_SIDE + 1].copy(),
             "qpos": data.qpos.copy(),
             "qvel": data.qvel.copy(),
         }
@@ -650,7 +669,7 @@ class SphereRoll3DEnv(gym.Env):
         if self._renderer is None:
             try:
                 self._renderer = mujoco.Renderer(self.mj_model, self.height, self.width)
-            except Exception as exc:  # noqa: BLE001 - the GL backends raise anything
+            except Exception as exc:  # the GL backends raise many kinds
                 backend = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
                 raise RuntimeError(
                     "render_mode='rgb_array' needs an offscreen OpenGL context, and none could "

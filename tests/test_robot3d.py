@@ -1,0 +1,384 @@
+"""SphereRoll3D-v0 (MuJoCo) against the decoupled models and basic mechanics.
+
+References: SphereRoll-v1 (the corrected decoupled model, integrated by RK4 in numba), the
+robot's parameters (masses, inertias), energy conservation (motor work computed independently
+from the hinge angles) and the rolling constraint (contact-point velocity).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import sphere_env  # noqa: E402
+from sphere_env import Obs, SphereParams  # noqa: E402
+from sphere_env.robot3d import SphereRoll3DEnv, build_model, state_to_mujoco  # noqa: E402
+from sphere_env.trajectories import Circle, Line, Step  # noqa: E402
+
+HOLD = Step((0.0, 0.0))  # a reference that never moves: the runs below are open loop
+V1_INFO_KEYS = {"time", "q", "qd", "position", "reference", "tracking_error", "torque",
+                "nonfinite"}
+
+
+def _pair(episode_time=5.0, control_dt=0.01, **kwargs):
+    env3 = SphereRoll3DEnv(task=HOLD, control_dt=control_dt, episode_time=episode_time,
+                           **kwargs)
+    env1 = gym.make("SphereRoll-v1", task=HOLD, control_dt=control_dt,
+                    episode_time=episode_time, **kwargs).unwrapped
+    return env3, env1
+
+
+def _pendulum_angles(q):
+    return np.array([q[1] - q[0], q[3] - q[2]])
+
+
+def _open_loop(env, actions, initial_state=None):
+    """Run ``actions``; return positions, pendulum angles, infos and the motor work (J)."""
+    options = {"trajectory": HOLD}
+    if initial_state is not None:
+        options["initial_state"] = initial_state
+    _, info = env.reset(seed=0, options=options)
+    positions, angles, infos, work = [], [], [info], 0.0
+    for action in actions:
+        hinges = env.hinge_angles() if hasattr(env, "hinge_angles") else None
+        _, _, terminated, _, info = env.step(action)
+        assert not terminated
+        if hinges is not None:  # torque is held over the step: work = tau . (hinge change)
+            work += float(info["torque"] @ (env.hinge_angles() - hinges))
+        positions.append(info["position"])
+        angles.append(_pendulum_angles(info["q"]))
+        infos.append(info)
+    return np.array(positions), np.array(angles), infos, work
+
+
+def _actions(kind, axis=0, steps=500, dt=0.01):
+    t = np.arange(steps) * dt
+    a = np.zeros((steps, 2))
+    a[:, axis] = 0.12 if kind == "constant" else 0.3 * np.sin(2 * np.pi * 0.5 * t)
+    return a
+
+
+# -- the model --------------------------------------------------------------------------------
+@pytest.mark.parametrize("params", [SphereParams(), SphereParams(sphere_mass=1.5, radius=0.3,
+                                                                pendulum_length=0.12)])
+def test_model_masses_and_inertias_follow_params(params):
+    model = build_model(params)
+    shell, pend = model.body("shell"), model.body("pendulum")
+    assert shell.mass[0] == pytest.approx(params.sphere_mass)
+    np.testing.assert_allclose(shell.inertia, params.sphere_inertia, rtol=1e-12)
+    np.testing.assert_allclose(shell.ipos, 0.0, atol=1e-15)
+    assert pend.mass[0] == pytest.approx(params.pendulum_mass)
+    np.testing.assert_allclose(pend.ipos, [0.0, 0.0, -params.pendulum_length], atol=1e-15)
+    np.testing.assert_allclose(np.sort(pend.inertia)[1:], params.pendulum_inertia, rtol=1e-12)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert model.opt.noslip_iterations == 10
+    assert model.opt.gravity[2] == -params.gravity
+    # gimbal: hinge alpha about the shell's x axle, beta about the ring's (rotated) y axis
+    data = mujoco.MjData(model)
+    data.qpos[3] = 1.0
+    data.qpos[7] = math.pi / 2
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.xaxis[1], [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(data.xaxis[2], [0, 0, 1], atol=1e-12)
+
+
+def test_observation_equals_v1_for_single_axis_states():
+    """The same decoupled state gives the same observation in both envs (one axis moving)."""
+    rng = np.random.default_rng(3)
+    env3, env1 = _pair()
+    for axis in (0, 1):
+        for _ in range(5):
+            q1, rel, dq1, drel = rng.uniform([-3, -1.4, -3, -3], [3, 1.4, 3, 3])
+            state = np.zeros(8)
+            i, j = (0, 1) if axis == 0 else (2, 3)
+            state[[i, j, i + 4, j + 4]] = q1, q1 + rel, dq1, dq1 + drel
+            traj = Line((0.1, -0.2), start=(0.05, 0.3))
+            obs3, info3 = env3.reset(options={"initial_state": state, "trajectory": traj})
+            obs1, info1 = env1.reset(options={"initial_state": state, "trajectory": traj})
+            np.testing.assert_allclose(obs3, obs1, atol=2e-6)  # float32 obs, R - contact depth
+            np.testing.assert_allclose(info3["q"], info1["q"], atol=1e-5)
+            np.testing.assert_allclose(info3["qd"], info1["qd"], atol=1e-9)
+            assert set(info3) >= V1_INFO_KEYS
+    # the pendulum's angle about the x axle is unrestricted (beyond pi/2 as well)
+    state = np.array([0.3, 0.3 + 2.5, 0, 0, 0, 0, 0, 0])
+    obs3, _ = env3.reset(options={"initial_state": state})
+    assert obs3[Obs.SIN_ALPHA_REL] == pytest.approx(math.sin(2.5), abs=1e-6)
+    assert obs3[Obs.COS_ALPHA_REL] == pytest.approx(math.cos(2.5), abs=1e-6)
+
+
+# -- straight-line driving against SphereRoll-v1 -------------------------------------------------
+@pytest.mark.parametrize("axis", [0, 1])
+@pytest.mark.parametrize("kind", ["constant", "sinusoidal"])
+def test_straight_driving_matches_v1(kind, axis):
+    env3, env1 = _pair()
+    actions = _actions(kind, axis)
+    pos3, ang3, infos3, work = _open_loop(env3, actions)
+    pos1, ang1, infos1, _ = _open_loop(env1, actions)
+    travelled = np.abs(pos1[-1]).max()
+    assert travelled > 0.5  # a real run: the robot moved
+    assert np.abs(pos3 - pos1).max() < 1e-5  # m, over 5 s
+    assert np.abs(ang3 - ang1).max() < 1e-4  # rad
+    slip = max(info["slip_speed"] for info in infos3)
+    assert slip < 1e-5
+    if axis == 0:  # driving about the axle: no turn, no tilt
+        assert max(abs(info["heading"]) + abs(info["axle_tilt"]) for info in infos3) < 1e-9
+
+
+def test_paper_model_is_far_off_on_the_same_run():
+    """SphereRoll-v0 (printed model) on the same torques: the 3D robot does not follow it."""
+    env3 = SphereRoll3DEnv(task=HOLD, episode_time=2.0)
+    env0 = gym.make("SphereRoll-v0", task=HOLD, episode_time=2.0).unwrapped
+    actions = _actions("constant", steps=200)
+    pos3, _, _, _ = _open_loop(env3, actions)
+    pos0, _, _, _ = _open_loop(env0, actions)
+    assert np.abs(pos3[-1] - pos0[-1]).max() > 0.1  # m; measured: see docs/validation
+
+
+# -- energy and rolling constraint ----------------------------------------------------------------
+def test_energy_balance_and_no_slip_with_both_motors():
+    """Motor work = change of total energy (1e-3 relative) over 5 s of 3D driving."""
+    env = SphereRoll3DEnv(task=HOLD, episode_time=5.0)
+    t = np.arange(500) * 0.01
+    actions = np.stack([0.15 * np.sin(2 * np.pi * 0.4 * t) + 0.05,
+                        0.1 * np.cos(2 * np.pi * 0.3 * t)], axis=1)
+    env.reset(seed=0, options={"trajectory": HOLD})
+    energy0 = env.energy()
+    _, _, infos, work = _open_loop(env, actions)
+    change = env.energy() - energy0
+    assert abs(work) > 0.1  # J: the motors did real work
+    assert abs(change - work) < 1e-3 * abs(work)
+    assert max(info["slip_speed"] for info in infos) < 1e-5
+    assert max(abs(info["axle_tilt"]) for info in infos) > 0.05  # a genuinely 3D run
+
+
+def test_energy_is_conserved_without_torque():
+    env = SphereRoll3DEnv(task=HOLD, episode_time=3.0)
+    env.reset(options={"initial_state": [0.0, 0.8, 0.0, -0.5, 2.0, 0.0, 1.0, 0.0]})
+    energy0 = env.energy()
+    for _ in range(300):
+        env.step(np.zeros(2))
+    assert abs(env.energy() - energy0) < 1e-5 * abs(energy0)
+
+
+# -- turning -----------------------------------------------------------------------------------
+def _turn(beta, rate=4.0, seconds=6.0, dt=0.005):
+    """Roll at ``rate`` rad/s and hold the pendulum tilted sideways by ``beta`` (PD on tau_y).
+
+    Returns the turning radius over the second half (distance / change of direction), the
+    mean sideways tilt held, the mean speed and the largest slip speed.
+    """
+    p = SphereParams()
+    mgl = p.pendulum_mass * p.gravity * p.pendulum_length
+    env = SphereRoll3DEnv(task=HOLD, control_dt=dt, episode_time=seconds)
+    _, info = env.reset(options={"initial_state": [0, 0, 0, 0, rate, rate, 0, 0]})
+    vel, side, slip = [], [], 0.0
+    for _ in range(round(seconds / dt)):
+        tau = mgl * math.sin(beta) + 5.0 * (beta - info["pendulum_tilt"][1])
+        tau -= 0.3 * env.mj_data.qvel[7]
+        _, _, terminated, _, info = env.step(np.array([0.0, tau / p.max_torque]))
+        assert not terminated
+        vel.append(info["qvel"][:2])
+        side.append(info["pendulum_tilt"][1])
+        slip = max(slip, info["slip_speed"])
+    vel = np.array(vel[len(vel) // 2:])
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    turned = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
+    turned = turned[-1] - turned[0]
+    distance = speed.sum() * dt
+    radius = distance / turned if turned != 0.0 else math.inf
+    return radius, float(np.mean(side[len(side) // 2:])), float(speed.mean()), slip, turned
+
+
+def test_turning_with_tilted_pendulum_is_mirror_symmetric():
+    """What physics guarantees: a mirrored tilt turns the mirrored way, no tilt no turn.
+
+    The radius against eq. (39) is measured and reported by ``python -m sphere_env.validate``
+    (within a few % when beta is the pendulum's tilt from the vertical).
+    """
+    r_pos, side_pos, speed_pos, slip_pos, turned = _turn(0.3)
+    r_neg, side_neg, speed_neg, slip_neg, _ = _turn(-0.3)
+    _, _, _, _, turned_zero = _turn(0.0, seconds=2.0)
+    assert abs(turned) > 1.0  # rad: it does turn
+    assert r_neg == pytest.approx(-r_pos, rel=1e-6)
+    assert side_neg == pytest.approx(-side_pos, rel=1e-6)
+    assert speed_neg == pytest.approx(speed_pos, rel=1e-9)
+    assert abs(turned_zero) < 1e-9
+    assert max(slip_pos, slip_neg) < 1e-5
+    # eq. (39) and the radius are both positive for a positive tilt (same sense of turn)
+    assert np.sign(r_pos) == np.sign(sphere_env.radius_of_curvature(speed_pos / 0.2, side_pos))
+
+
+# -- Gymnasium API, inputs, failure handling ------------------------------------------------
+def test_gym_make_and_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("SphereRoll3D-v0", task="circle")
+    assert isinstance(env.unwrapped, SphereRoll3DEnv)
+    v1 = gym.make("SphereRoll-v1")
+    assert env.action_space == v1.action_space
+    assert env.observation_space == v1.observation_space
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_reward_formula_and_saturation():
+    env = SphereRoll3DEnv(task=Step((0.3, -0.1)), effort_weight=0.5, error_weight=2.0)
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(np.array([3.0, -0.5]))
+    np.testing.assert_allclose(info["torque"], [2.5, -1.25])
+    expected = -0.01 * (2.0 * info["tracking_error"] + 0.5 * (1.0 + 0.25))
+    assert reward == pytest.approx(expected, rel=1e-12)
+    assert info["tracking_error"] == pytest.approx(
+        np.hypot(*(info["reference"] - info["position"])), rel=1e-12)
+
+
+def test_control_period_is_whole_mujoco_steps():
+    env = SphereRoll3DEnv(control_dt=0.05)
+    assert env.substeps == 50
+    env.reset(seed=0)
+    env.step(np.zeros(2))
+    assert env.mj_data.time == pytest.approx(0.05, abs=1e-12)
+
+
+def test_seeded_resets_are_reproducible():
+    def run():
+        env = SphereRoll3DEnv(task="circle", episode_time=0.5)
+        obs, _ = env.reset(seed=42)
+        out = [obs]
+        for _ in range(20):
+            out.append(env.step(np.array([0.2, -0.1]))[0])
+        return np.array(out)
+
+    np.testing.assert_array_equal(run(), run())
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"control_dt": 0.0105}, "control_dt"),
+        ({"physics_dt": -1.0}, "physics_dt"),
+        ({"task": "spiral"}, "task"),
+        ({"render_mode": "human"}, "render_mode"),
+        ({"width": 8}, "width"),
+        ({"effort_weight": -1}, "effort_weight"),
+        ({"params": {"radius": 0.05}}, "pendulum_length"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SphereRoll3DEnv(**kwargs)
+
+
+def test_bad_actions_and_options_leave_env_unchanged():
+    env = SphereRoll3DEnv()
+    env.reset(seed=0)
+    env.step(np.array([0.3, 0.1]))
+    qpos = env.mj_data.qpos.copy()
+    for action in ([np.nan, 0.0], [0.0, np.inf], [1.0, 2.0, 3.0]):
+        with pytest.raises(ValueError, match="action"):
+            env.step(np.array(action))
+    with pytest.raises(ValueError, match="initial_state"):
+        env.reset(options={"initial_state": [0.0] * 7})
+    with pytest.raises(ValueError, match="options"):
+        env.reset(options={"speed": 1})
+    np.testing.assert_array_equal(env.mj_data.qpos, qpos)
+
+
+@pytest.mark.parametrize("torque", [1e9, 1e14])  # huge acceleration; huge control
+def test_diverging_simulation_terminates_with_last_finite_state(torque):
+    env = SphereRoll3DEnv(disturbance_torque=(torque, -torque))
+    env.reset(seed=0)
+    qpos = env.mj_data.qpos.copy()
+    obs, reward, terminated, _, info = env.step(np.zeros(2))
+    assert terminated and info["nonfinite"]
+    np.testing.assert_array_equal(env.mj_data.qpos, qpos)
+    assert np.all(np.isfinite(obs)) and math.isfinite(reward)
+
+
+def test_custom_callable_trajectory():
+    def figure_eight(t):
+        return (np.array([0.5 * math.sin(t), 0.25 * math.sin(2 * t)]),
+                np.array([0.5 * math.cos(t), 0.5 * math.cos(2 * t)]),
+                np.array([-0.5 * math.sin(t), -1.0 * math.sin(2 * t)]))
+
+    env = SphereRoll3DEnv(task=figure_eight, episode_time=0.2)
+    obs, info = env.reset(seed=0)
+    np.testing.assert_allclose(info["position"], [0.0, 0.0], atol=1e-15)
+    for _ in range(20):
+        obs, _, _, truncated, info = env.step(np.zeros(2))
+    assert truncated
+    np.testing.assert_allclose(info["reference"], figure_eight(0.2)[0], rtol=1e-12)
+    np.testing.assert_allclose(obs[Obs.REF_ACCEL], figure_eight(0.2)[2], rtol=1e-6)
+
+
+def test_state_conversion_is_rolling_without_slip():
+    qpos, qvel = state_to_mujoco([0.4, 0.9, -0.7, -0.2, 1.5, -2.0, 0.8, 0.3])
+    np.testing.assert_allclose(qpos[:3], [0.14, 0.08, 0.2])
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, qpos[3:7])
+    omega = rot.reshape(3, 3) @ qvel[3:6]
+    np.testing.assert_allclose(omega, [-1.5, -0.8, 0.0], atol=1e-15)
+    contact = qvel[:3] + np.cross(omega, [0.0, 0.0, -0.2])
+    np.testing.assert_allclose(contact, 0.0, atol=1e-15)
+
+
+# -- every classical policy runs through the same evaluation loop ----------------------------
+def _evaluate(env, policy, seconds=1.0):
+    obs, _ = env.reset(seed=7)
+    total = 0.0
+    for _ in range(round(seconds / env.unwrapped.control_dt)):
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert env.observation_space.contains(obs)
+        total += reward
+        if terminated or truncated:
+            break
+    return total, info
+
+
+def _classical_policies():
+    baselines = pytest.importorskip("baselines")
+    policies = []
+    for name in getattr(baselines, "__all__", []):
+        cls = getattr(baselines, name)
+        if isinstance(cls, type) and hasattr(cls, "predict"):
+            try:
+                policies.append(cls(model="rolling"))
+            except TypeError:
+                policies.append(cls())
+    if not policies:
+        pytest.skip("no classical policies in baselines yet")
+    return policies
+
+
+@pytest.mark.parametrize("task", ["step", "line", Circle(1.0, 20.0, center=(-1.0, 0.0))])
+def test_every_classical_policy_runs_on_3d(task):
+    for policy in _classical_policies():
+        env3 = gym.make("SphereRoll3D-v0", task=task)
+        env1 = gym.make("SphereRoll-v1", task=task)
+        ret3, info3 = _evaluate(env3, policy)
+        ret1, info1 = _evaluate(env1, policy)
+        assert math.isfinite(ret3) and math.isfinite(ret1), repr(policy)
+        assert set(info3) >= set(info1)
+
+
+def test_rgb_array_rendering():
+    env = SphereRoll3DEnv(render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    env.step(np.array([0.5, 0.0]))
+    try:
+        frame = env.render()
+    except RuntimeError as exc:
+        assert "MUJOCO_GL" in str(exc)  # the error names what is missing
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 1.0  # not a blank image
+    env.close()

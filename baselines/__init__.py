@@ -1,0 +1,32 @@
+"""Classical baselines for SphereRoll, as policies with Stable-Baselines3's ``predict``.
+
+- :class:`ComputedTorquePD`: the paper's feedback-linearizing PD (Sec. IV.A, eqs. 40-42);
+- :class:`FuzzyPD`: the paper's PD-type fuzzy controller in the same loop (Sec. IV.B, Table II);
+- :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1).
+
+``baselines.metrics`` holds the step, tracking and torque metrics and :func:`rollout`;
+``python -m baselines.reproduce`` reproduces the paper's Section V.
+
+Example
+-------
+>>> import gymnasium as gym, sphere_env, baselines
+>>> env = gym.make("SphereRoll-v1", task=sphere_env.trajectories.Step((0.2, 0.1)))
+>>> policy = baselines.LQR(control_dt=env.unwrapped.control_dt)
+>>> record = baselines.rollout(env, policy, seed=0)
+"""
+
+from .computed_torque import ComputedTorquePD
+from .fuzzy import FuzzyPD
+from .lqr import LQR
+from .metrics import rollout, step_metrics, summarize, torque_metrics, tracking_metrics
+
+__all__ = [
+    "ComputedTorquePD",
+    "FuzzyPD",
+    "LQR",
+    "rollout",
+    "step_metrics",
+    "summarize",
+    "torque_metrics",
+    "tracking_metrics",
+]

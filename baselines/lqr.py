@@ -1,0 +1,155 @@
+"""Discrete-time LQR per decoupled axis, for the corrected rolling model (SphereRoll-v1).
+
+The paper's computed-torque law linearizes the rolling coordinate and leaves the pendulum as
+internal dynamics, which are unstable in the corrected model (MODEL_NOTES, "Control: the system
+is underactuated"): it runs away there. A full-state linear controller stabilizes both bodies.
+Each axis (``q1`` rolling angle, ``q2`` pendulum angle relative to the shell) is linearized about
+the hanging pendulum at rest (eqs. 31-32 with ``sin(q2 - q1) ~ q2 - q1``, ``cos ~ 1``, the
+velocity-squared term dropped)::
+
+    M0 dd q + G q = B tau,   M0 = M(c = 1),   G = mp g l [[1, -1], [-1, 1]],   B = (kappa, 1)
+
+discretized with a zero-order hold at the control period (``scipy.signal.cont2discrete``), so the
+design accounts for slow sampling (the paper's 0.1 s and 0.15 s), and the infinite-horizon
+discrete Riccati equation is solved by ``scipy.linalg.solve_discrete_are``.
+
+Reference tracking: the system is invariant under a common shift of ``q1`` and ``q2``, so the
+regulated state is the deviation from a reference state ``(q1_d, q1_d + delta_d, dq1_d, dq1_d)``
+with feed-forward torque ``tau_d``. ``delta_d`` and ``tau_d`` are what the linear model needs
+to accelerate at the reference's ``dd q1_d`` with the pendulum at a constant angle (from
+``M0 (a, a) + G (0, delta) = B tau``): exact for constant acceleration and within
+``(omega / omega_pendulum)^2`` (about 0.1 % for the paper's circle) for a slow sinusoid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from ._common import AxisModel, BasePolicy, check_real, decode
+
+__all__ = ["LQR", "discrete_axis_model", "lqr_gain"]
+
+#: Default state weights on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)`` (rad, rad/s).
+DEFAULT_STATE_WEIGHTS = (10.0, 0.0, 1.0, 0.1)
+#: Default torque weight (1 / (N m)^2).
+DEFAULT_TORQUE_WEIGHT = 1.0
+
+
+def discrete_axis_model(axis_model: AxisModel, control_dt: float):
+    """Zero-order-hold discretization ``(A_d, B_d)`` of the linearized axis at ``control_dt``."""
+    a_c, b_c, _ = axis_model.linearized()
+    a_d, b_d, *_ = scipy.signal.cont2discrete(
+        (a_c, b_c, np.eye(4), np.zeros((4, 1))), control_dt, method="zoh"
+    )
+    return a_d, b_d
+
+
+def lqr_gain(a_d, b_d, q, r):
+    """Gain ``K`` of ``u = -K x`` minimizing ``sum x' Q x + u' R u`` (discrete Riccati)."""
+    p = scipy.linalg.solve_discrete_are(a_d, b_d, q, r)
+    return np.linalg.solve(r + b_d.T @ p @ b_d, b_d.T @ p @ a_d)
+
+
+def _weights(values, name: str, size: int) -> np.ndarray:
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be {size} real numbers in [0, inf), got {values!r}"
+        ) from None
+    if arr.shape == ():
+        arr = np.full(size, float(arr))
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{name} must be {size} real numbers in [0, inf), got {values!r}")
+    return arr
+
+
+class LQR(BasePolicy):
+    """Discrete-time LQR per axis with reference feed-forward (both models).
+
+    Parameters
+    ----------
+    control_dt : float
+        Control period (s) the gains are designed for, in (0, inf); use the env's ``control_dt``.
+    params : SphereParams or dict or None
+        The controller's own model parameters.
+    model : {"rolling", "paper"}
+        The controller's own model variant (``"rolling"`` for SphereRoll-v1).
+    state_weights : sequence of 4 floats
+        Diagonal of ``Q`` on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)``, each in
+        [0, inf). Default ``(10, 0, 1, 0.1)``: position error dominates, the rolling rate is
+        damped, the pendulum left free except for a little damping of its rate.
+    torque_weight : float
+        ``R`` on the motor torque (N m), in (0, inf). Default 1: on a 0.2-0.4 m step the torque
+        stays well inside 2.5 N m.
+    feedforward : bool
+        Feed forward the reference's velocity, acceleration, pendulum angle and torque (default
+        True); without, the reference state is ``(q1_d, q1_d, 0, 0)`` and ``tau_d = 0``.
+
+    Attributes
+    ----------
+    gain : ndarray, shape (4,)
+        ``K`` of ``tau = tau_d - K (x - x_d)``.
+    closed_loop_poles : ndarray
+        Eigenvalues of ``A_d - B_d K`` (inside the unit circle).
+    """
+
+    def __init__(self, control_dt: float, params=None, model: str = "rolling",
+                 state_weights=DEFAULT_STATE_WEIGHTS, torque_weight: float = DEFAULT_TORQUE_WEIGHT,
+                 feedforward: bool = True):
+        self.control_dt = check_real(control_dt, "control_dt")
+        self.axis_model = AxisModel(params, model)
+        self.model = self.axis_model.model
+        self.params = self.axis_model.params
+        self.state_weights = _weights(state_weights, "state_weights", 4)
+        self.torque_weight = check_real(torque_weight, "torque_weight")
+        self.feedforward = bool(feedforward)
+        self.a_d, self.b_d = discrete_axis_model(self.axis_model, self.control_dt)
+        q = np.diag(self.state_weights)
+        r = np.array([[self.torque_weight]])
+        try:
+            k = lqr_gain(self.a_d, self.b_d, q, r)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise ValueError(
+                f"state_weights={self.state_weights.tolist()} give no stabilizing LQR at "
+                f"control_dt={self.control_dt}: {exc}"
+            ) from exc
+        self.gain = k[0]
+        self.closed_loop_poles = np.linalg.eigvals(self.a_d - self.b_d @ k)
+        if not np.all(np.abs(self.closed_loop_poles) < 1.0):  # pragma: no cover - Riccati check
+            raise ValueError(
+                f"state_weights={self.state_weights.tolist()} do not stabilize the axis"
+            )
+        # Steady acceleration a with the pendulum at a constant angle delta (linear model):
+        # M0 (a, a) + G (0, delta) = B tau  ->  per unit a: [[-mgl, -kappa], [mgl, -1]] (delta, tau)
+        _, _, m0 = self.axis_model.linearized()
+        mgl, kappa = self.axis_model.mgl, self.axis_model.kappa
+        per_accel = np.linalg.solve(np.array([[-mgl, -kappa], [mgl, -1.0]]), -m0.sum(axis=1))
+        self.angle_per_accel, self.torque_per_accel = (float(v) for v in per_accel)
+
+    def _torque(self, obs):
+        st = decode(obs, self.axis_model)
+        delta = np.arctan2(st.s, st.c)  # pendulum angle from vertical, q2 - q1
+        k1, k2, k3, k4 = self.gain
+        if self.feedforward:
+            ref_rate = st.rate + st.de
+            delta_d = self.angle_per_accel * st.dd_ref
+            tau_d = self.torque_per_accel * st.dd_ref
+        else:
+            ref_rate = 0.0
+            delta_d = 0.0
+            tau_d = 0.0
+        # x - x_d with q2 = q1 + delta, q2_d = q1_d + delta_d, dq2 = dq1 + d(delta)/dt
+        dq1 = -st.e
+        dq2 = dq1 + (delta - delta_d)
+        dw1 = st.rate - ref_rate
+        dw2 = dw1 + st.pend_rate
+        return tau_d - (k1 * dq1 + k2 * dq2 + k3 * dw1 + k4 * dw2)
+
+    def __repr__(self) -> str:
+        return (
+            f"LQR(control_dt={self.control_dt}, model={self.model!r}, "
+            f"state_weights={self.state_weights.tolist()}, torque_weight={self.torque_weight})"
+        )

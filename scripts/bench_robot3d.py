@@ -1,0 +1,98 @@
+"""Speed of SphereRoll3D-v0 against raw MuJoCo stepping, measured in the same run.
+
+    python scripts/bench_robot3d.py [--seconds 1] [--rounds 5]
+
+One env step at ``control_dt=0.01`` simulates 10 MuJoCo steps of 1 ms (RK4). The script
+times, in alternating rounds on the same compiled model (robot rolling and turning):
+
+- ``env``: ``gym.make("SphereRoll3D-v0", control_dt=0.01)`` (with gym.make's default
+  wrappers), a constant action, resetting when the episode ends;
+- ``raw loop``: ``mujoco.mj_step(model, data)`` called 10 times from Python per control step;
+- ``raw nstep``: ``mujoco.mj_step(model, data, 10)`` once per control step;
+
+and prints control steps per second (simulated-time equivalent) of each and the ratios
+env / raw (median over rounds), as a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import sphere_env  # noqa: F401  (registers the envs)
+
+CONTROL_DT = 0.01
+
+
+def env_rate(env, action, seconds: float) -> float:
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(100):
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        steps += 100
+    return steps / (time.perf_counter() - start)
+
+
+def raw_rate(model, data, start_state, substeps: int, seconds: float, nstep: bool) -> float:
+    qpos0, qvel0 = start_state
+    data.ctrl[:] = (0.3, 0.05)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(100):
+            if nstep:
+                mujoco.mj_step(model, data, substeps)
+            else:
+                for _ in range(substeps):
+                    mujoco.mj_step(model, data)
+        steps += 100
+        if data.time > 30.0:  # keep the robot in the same regime as the env's episodes
+            data.qpos[:], data.qvel[:], data.time = qpos0, qvel0, 0.0
+    return steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=1.0, help="time per measurement, s")
+    parser.add_argument("--rounds", type=int, default=5, help="alternating rounds")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    env = gym.make("SphereRoll3D-v0", control_dt=CONTROL_DT, task="circle", episode_time=30.0)
+    env.reset(seed=0)
+    action = np.array([0.12, 0.02], dtype=np.float32)
+    for _ in range(200):  # warm-up (numba, caches)
+        env.step(action)
+    base = env.unwrapped
+    model = base.mj_model
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = base.mj_data.qpos, base.mj_data.qvel
+    start_state = (data.qpos.copy(), data.qvel.copy())
+    rates = {"env": [], "raw loop": [], "raw nstep": []}
+    n = base.substeps
+    for _ in range(args.rounds):
+        rates["env"].append(env_rate(env, action, args.seconds))
+        rates["raw loop"].append(raw_rate(model, data, start_state, n, args.seconds, False))
+        rates["raw nstep"].append(raw_rate(model, data, start_state, n, args.seconds, True))
+    ratio_loop = statistics.median(
+        e / r for e, r in zip(rates["env"], rates["raw loop"], strict=True))
+    ratio_nstep = statistics.median(
+        e / r for e, r in zip(rates["env"], rates["raw nstep"], strict=True))
+    med = {k: statistics.median(v) for k, v in rates.items()}
+    print(f"MuJoCo {mujoco.__version__}, RK4, physics_dt 1 ms, control_dt {CONTROL_DT} s "
+          f"({base.substeps} MuJoCo steps per env step), median of {args.rounds} rounds\n")
+    print("| what | control steps/s | MuJoCo steps/s |")
+    print("|---|---|---|")
+    for name, value in med.items():
+        print(f"| {name} | {value:,.0f} | {value * base.substeps:,.0f} |")
+    print(f"\nratio env / raw loop: {ratio_loop:.2f}; env / raw nstep: {ratio_nstep:.2f} "
+          "(issue target: >= 0.5)")
+
+if __name__ == "__main__":
+    main()

@@ -111,8 +111,8 @@ def build_mjcf(params: SphereParams | dict | None = None, physics_dt: float = 0.
         f'condim="{c["condim"]}" friction="{c["friction"]} 0 0" '
         f'solref="{c["solref"]}" solimp="{c["solimp"]}"'
     )
-    bob = max(0.15 * radius, 0.5 * length) * 0.4
-    rod = 0.02 * radius
+    bob = min(0.15 * radius, 0.5 * length)  # visual only (the inertia is set above)
+    rod = 0.04 * radius
     return f"""<mujoco model="sphereroll3d">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{dt!r}" integrator="RK4" gravity="0 0 {-p.gravity!r}" cone="{c['cone']}"

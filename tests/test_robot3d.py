@@ -18,6 +18,7 @@ mujoco = pytest.importorskip("mujoco")
 
 import sphere_env  # noqa: E402
 from sphere_env import Obs, SphereParams  # noqa: E402
+from sphere_env._kernels import OBS_HIGH  # noqa: E402
 from sphere_env.robot3d import SphereRoll3DEnv, build_model, state_to_mujoco  # noqa: E402
 from sphere_env.trajectories import Circle, Line, Step  # noqa: E402
 
@@ -331,43 +332,42 @@ def test_state_conversion_is_rolling_without_slip():
 
 
 # -- every classical policy runs through the same evaluation loop ----------------------------
-def _evaluate(env, policy, seconds=1.0):
-    obs, _ = env.reset(seed=7)
-    total = 0.0
-    for _ in range(round(seconds / env.unwrapped.control_dt)):
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        assert env.observation_space.contains(obs)
-        total += reward
-        if terminated or truncated:
-            break
-    return total, info
+def _classical_policies(control_dt):
+    """Every policy class the baselines package exports, built for the rolling model."""
+    import inspect
 
-
-def _classical_policies():
     baselines = pytest.importorskip("baselines")
     policies = []
     for name in getattr(baselines, "__all__", []):
         cls = getattr(baselines, name)
-        if isinstance(cls, type) and hasattr(cls, "predict"):
-            try:
-                policies.append(cls(model="rolling"))
-            except TypeError:
-                policies.append(cls())
+        if not (isinstance(cls, type) and hasattr(cls, "predict")):
+            continue
+        parameters = inspect.signature(cls).parameters
+        kwargs = {}
+        if "control_dt" in parameters:
+            kwargs["control_dt"] = control_dt
+        if "model" in parameters:
+            kwargs["model"] = "rolling"
+        policies.append(cls(**kwargs))
     if not policies:
-        pytest.skip("no classical policies in baselines yet")
+        pytest.skip("no classical policies in baselines")
     return policies
 
 
 @pytest.mark.parametrize("task", ["step", "line", Circle(1.0, 20.0, center=(-1.0, 0.0))])
 def test_every_classical_policy_runs_on_3d(task):
-    for policy in _classical_policies():
-        env3 = gym.make("SphereRoll3D-v0", task=task)
-        env1 = gym.make("SphereRoll-v1", task=task)
-        ret3, info3 = _evaluate(env3, policy)
-        ret1, info1 = _evaluate(env1, policy)
-        assert math.isfinite(ret3) and math.isfinite(ret1), repr(policy)
-        assert set(info3) >= set(info1)
+    baselines = pytest.importorskip("baselines")
+    for policy in _classical_policies(control_dt=0.01):
+        records = {}
+        for env_id in ("SphereRoll3D-v0", "SphereRoll-v1"):
+            env = gym.make(env_id, task=task, control_dt=0.01)
+            records[env_id] = baselines.rollout(env, policy, seed=7, max_steps=100)
+            env.close()
+        rec3 = records["SphereRoll3D-v0"]
+        assert rec3["observation"].shape == records["SphereRoll-v1"]["observation"].shape
+        assert np.all(np.isfinite(rec3["observation"])), repr(policy)
+        assert np.all(np.isfinite(rec3["reward"])) and not rec3["nonfinite"], repr(policy)
+        assert np.all(np.abs(rec3["observation"]) <= OBS_HIGH)
 
 
 def test_rgb_array_rendering():

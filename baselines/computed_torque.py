@@ -52,8 +52,9 @@ class ComputedTorquePD(BasePolicy):
         In (0, 1). The input gain ``a = n_a / det M`` is regularized (see
         :func:`regularized_inverse`) where ``|n_a| < singular_tol * |n_a(hanging)|``, the latter
         with the pendulum straight down. ``a`` vanishes with the pendulum upright in the
-        printed model and 60 deg from down in the rolling model (``cos = d / b``). Default 0.1: the law is exact in every
-        configuration the printed model reaches under the paper's gains.
+        printed model and 60 deg from down in the rolling model (``cos = d / b``). Default
+        0.1: the law is exact in every configuration the printed model reaches under the
+        paper's gains.
 
     Notes
     -----

@@ -34,7 +34,7 @@ __all__ = ["LQR", "discrete_axis_model", "lqr_gain"]
 #: Default state weights on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)`` (rad, rad/s).
 DEFAULT_STATE_WEIGHTS = (10.0, 0.0, 1.0, 0.1)
 #: Default torque weight (1 / (N m)^2).
-DEFAULT_TORQUE_WEIGHT = 1.0
+DEFAULT_TORQUE_WEIGHT = 4.0
 
 
 def discrete_axis_model(axis_model: AxisModel, control_dt: float):
@@ -82,8 +82,10 @@ class LQR(BasePolicy):
         [0, inf). Default ``(10, 0, 1, 0.1)``: position error dominates, the rolling rate is
         damped, the pendulum left free except for a little damping of its rate.
     torque_weight : float
-        ``R`` on the motor torque (N m), in (0, inf). Default 1: on a 0.2-0.4 m step the torque
-        stays well inside 2.5 N m.
+        ``R`` on the motor torque (N m), in (0, inf). Default 4: a 0.3 m step in each axis
+        needs at most about 2.2 N m at a 10 ms period (no saturation) and settles (2 %) in
+        under 1.8 s with about 1 % overshoot at 0.01, 0.1 and 0.15 s. (MODEL_NOTES' ``R = 1``
+        saturates on that step at 10 ms and needs 2.4 s with 2.4 % overshoot at 0.15 s.)
     feedforward : bool
         Feed forward the reference's velocity, acceleration, pendulum angle and torque (default
         True); without, the reference state is ``(q1_d, q1_d, 0, 0)`` and ``tau_d = 0``.
@@ -118,9 +120,10 @@ class LQR(BasePolicy):
             ) from exc
         self.gain = k[0]
         self.closed_loop_poles = np.linalg.eigvals(self.a_d - self.b_d @ k)
-        if not np.all(np.abs(self.closed_loop_poles) < 1.0):  # pragma: no cover - Riccati check
+        if not np.all(np.abs(self.closed_loop_poles) < 1.0):  # e.g. all state weights zero
             raise ValueError(
-                f"state_weights={self.state_weights.tolist()} do not stabilize the axis"
+                f"state_weights={self.state_weights.tolist()} do not stabilize the axis "
+                "(weight the position error, state_weights[0] > 0)"
             )
         # Steady acceleration a with the pendulum at a constant angle delta (linear model):
         # M0 (a, a) + G (0, delta) = B tau  ->  per unit a: [[-mgl, -kappa], [mgl, -1]] (delta, tau)

@@ -9,6 +9,8 @@ Run ``python -m sphere_env.validate --out DIR`` (default ``docs/validation``). I
   error of v1 and v0 after ``--time`` s, and the 3D robot's turn;
 - ``turning_radius.csv``: steady turns with the pendulum held tilted sideways, measured
   radius against eq. (39);
+- ``controllers.csv``: the classical baselines (if the ``baselines`` package is importable)
+  on the model they were designed on and on the 3D robot;
 - ``validation.md``: all three as markdown tables, and ``decoupling.png``: the figure.
 
 Every run applies the same torques to all three models, held over 10 ms control periods, and
@@ -223,6 +225,50 @@ def turning_radius_study(params: SphereParams | None = None,
     return rows
 
 
+def controller_study(params: SphereParams | None = None):
+    """The classical baselines on their design model and on the 3D robot (closed loop).
+
+    Each controller runs on the decoupled env of the model it was designed on and on
+    SphereRoll3D-v0, through ``baselines.rollout``, on two paths that use both axes: a
+    diagonal step to (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m, period 20 s,
+    started at rest on it). Returns ``[]`` if the ``baselines`` package is not importable.
+    """
+    try:
+        import baselines
+    except ImportError:
+        return []
+    from .trajectories import Circle
+
+    params = params or SphereParams()
+    controllers = [
+        ("LQR (rolling model)", "rolling", lambda: baselines.LQR(control_dt=CONTROL_DT,
+                                                                 params=params)),
+        ("computed-torque PD (printed model)", "paper",
+         lambda: baselines.ComputedTorquePD(params=params, model="paper")),
+        ("fuzzy PD (printed model)", "paper",
+         lambda: baselines.FuzzyPD(params=params, model="paper")),
+    ]
+    tasks = [("step to (0.2, 0.2) m, 10 s", Step((0.2, 0.2)), 10.0),
+             ("circle r 1 m, T 20 s", Circle(1.0, 20.0, center=(-1.0, 0.0)), 20.0)]
+    rows = []
+    for label, model, make in controllers:
+        for task_label, task, seconds in tasks:
+            row = {"controller": label, "task": task_label}
+            kwargs = {"task": task, "control_dt": CONTROL_DT, "episode_time": seconds,
+                      "params": params}
+            envs = {"design": SphereRollEnv(model=model, **kwargs),
+                    "3d": SphereRoll3DEnv(**kwargs)}
+            for name, env in envs.items():
+                rec = baselines.rollout(env, make(), seed=0)
+                metrics = baselines.tracking_metrics(rec["position"], rec["reference"])
+                row[f"{name}_rms_m"] = metrics["rms_error"]
+                row[f"{name}_final_m"] = float(rec["tracking_error"][-1])
+                row[f"{name}_end"] = (f"diverged at {rec['time'][-1]:.2f} s"
+                                      if bool(rec["nonfinite"]) else "ran to the end")
+            rows.append(row)
+    return rows
+
+
 def _write_csv(path: str, rows: list[dict]) -> None:
     with open(path, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
@@ -270,6 +316,15 @@ DECOUPLING_COLUMNS = {
     "v1_heading_err_deg": "v1 heading err (deg)",
     "v0_position_err_m": "v0 position err (m)",
     "v0_heading_err_deg": "v0 heading err (deg)",
+}
+CONTROLLER_COLUMNS = {
+    "controller": "controller",
+    "task": "task",
+    "design_rms_m": "RMS error, design model (m)",
+    "3d_rms_m": "RMS error, 3D (m)",
+    "design_final_m": "final error, design model (m)",
+    "3d_final_m": "final error, 3D (m)",
+    "3d_end": "3D run",
 }
 TURNING_COLUMNS = {
     "rate_rad_s": "rate (rad/s)",
@@ -341,9 +396,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     straight = straight_line_study()
     decoupling, paths = decoupling_study(seconds=args.time)
     turning = turning_radius_study()
+    controllers = controller_study()
     _write_csv(os.path.join(args.out, "straight_line.csv"), straight)
     _write_csv(os.path.join(args.out, "decoupling.csv"), decoupling)
     _write_csv(os.path.join(args.out, "turning_radius.csv"), turning)
+    if controllers:
+        _write_csv(os.path.join(args.out, "controllers.csv"), controllers)
     plot(decoupling, paths, os.path.join(args.out, "decoupling.png"), args.time)
     text = "\n\n".join([
         "# Decoupled models against the 3D MuJoCo robot",
@@ -355,7 +413,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         markdown_table(decoupling, DECOUPLING_COLUMNS),
         "## Steady turns with the pendulum tilted sideways, against eq. (39)",
         markdown_table(turning, TURNING_COLUMNS),
-    ]) + "\n"
+    ] + ([
+        "## Classical controllers on their design model and on the 3D robot",
+        markdown_table(controllers, CONTROLLER_COLUMNS),
+    ] if controllers else [])) + "\n"
     with open(os.path.join(args.out, "validation.md"), "w") as handle:
         handle.write(text)
     print(text)

@@ -393,6 +393,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--time must be in (0, 60] s, got {args.time}")
     os.makedirs(args.out, exist_ok=True)
 
+    # A run-away controller can make MuJoCo warn "the simulation is unstable" (the env then
+    # terminates the episode); keep such notices out of stderr and MUJOCO_LOG.TXT here.
+    import mujoco
+
+    notices: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(notices.append)
+    try:
+        return _study(args)
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _study(args) -> int:
     straight = straight_line_study()
     decoupling, paths = decoupling_study(seconds=args.time)
     turning = turning_radius_study()

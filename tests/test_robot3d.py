@@ -294,7 +294,8 @@ def test_bad_actions_and_options_leave_env_unchanged():
 
 
 @pytest.mark.parametrize("torque", [1e9, 1e14])  # huge acceleration; huge control
-def test_diverging_simulation_terminates_with_last_finite_state(torque):
+def test_diverging_simulation_terminates_with_last_finite_state(torque, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     env = SphereRoll3DEnv(disturbance_torque=(torque, -torque))
     env.reset(seed=0)
     qpos = env.mj_data.qpos.copy()

@@ -1,0 +1,501 @@
+"""Benchmark every policy on every task, model and control period: ``python -m agents.benchmark``.
+
+Policies: the paper's computed-torque PD (``CT-paper``, Kp = Kv = 1), a tuned computed-torque
+PD (``CT-tuned``, Kp = 9, Kv = 6: critically damped at 3 rad/s, picked from a small grid on
+SphereRoll-v0's circle and step at 0.001, 0.1 and 0.15 s), the fuzzy PD (``FuzzyPD``), the
+discrete LQR (``LQR``) and the shipped PPO and SAC agents (``agents.load_pretrained``). Model-based
+controllers use the model of the env they run on (``"paper"`` for v0, ``"rolling"`` for v1 and
+for the 3D robot) with the nominal parameters; the RL agents for SphereRoll3D-v0 are the v1 ones
+(the sim-to-sim gap). RL agents exist only at 0.1 and 0.15 s.
+
+Tasks: ``step``, ``line``, ``circle`` (random instances of the env's tasks, one per seed, the same
+for every policy) and ``paper_circle`` (radius 1 m, period 20 s, from rest at its start point:
+the paper's curvilinear path and the target of issue 5). Robustness conditions (the plant
+differs, the controllers do not): ``mass+20%`` and ``mass-20%`` (shell and pendulum masses),
+``disturbance`` (a constant 0.1 N m on both motor axes), ``obs_noise`` (Gaussian, std 0.005 in
+observation units: 5 mm, 5 mm/s, ...).
+
+Metrics (``baselines.metrics``): RMS and maximum tracking error over the episode (sampled at the
+control instants, t = 0 included), control effort and peak torque, and for ``step`` the rise time,
+overshoot and 2 % settling time of the distance covered towards the target. Everything goes into
+``--out`` (default ``docs/benchmark``): ``results.csv`` (one row per episode), ``summary.csv``
+(mean and worst over seeds), ``results.json`` (configuration, rows, summary), and the plots
+``paths.png``, ``step_responses.png``, ``errors.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.envs.registration import registry
+
+import sphere_env  # noqa: F401  (registers the ids)
+from baselines import LQR, ComputedTorquePD, FuzzyPD
+from baselines.metrics import rollout, step_metrics, torque_metrics, tracking_metrics
+from sphere_env.trajectories import Circle, Step
+
+from .pretrained import available, load_pretrained
+
+CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR")
+LEARNED = ("PPO", "SAC")
+POLICIES = CLASSICAL + LEARNED
+ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
+TASKS = ("step", "line", "circle", "paper_circle")
+CONDITIONS = {
+    "nominal": {},
+    "mass+20%": {"params": {"sphere_mass": 3.6, "pendulum_mass": 2.4}},
+    "mass-20%": {"params": {"sphere_mass": 2.4, "pendulum_mass": 1.6}},
+    "disturbance": {"disturbance_torque": (0.1, 0.1)},
+    "obs_noise": {"observation_noise": 0.005},
+}
+#: Tuned computed-torque gains (see the module docstring).
+CT_TUNED = {"kp": 9.0, "kv": 6.0}
+#: A run counts as failed when its error ever exceeds this (m).
+FAIL_ERROR = 1.0
+
+
+@dataclass
+class Config:
+    """What to run. Defaults: the full benchmark (a few minutes on 2 cores)."""
+
+    envs: tuple[str, ...] = ENVS
+    control_dts: tuple[float, ...] = (0.001, 0.1, 0.15)
+    tasks: tuple[str, ...] = TASKS
+    policies: tuple[str, ...] = POLICIES
+    seeds: tuple[int, ...] = (0, 1, 2)
+    #: Robustness conditions, each run on these envs, control periods and tasks.
+    conditions: tuple[str, ...] = ("mass+20%", "mass-20%", "disturbance", "obs_noise")
+    robust_envs: tuple[str, ...] = ("SphereRoll-v0", "SphereRoll-v1")
+    robust_dts: tuple[float, ...] = (0.1, 0.15)
+    robust_tasks: tuple[str, ...] = ("step", "paper_circle")
+    plots: bool = True
+    pretrained_dir: str | None = None
+
+
+QUICK = Config(
+    envs=("SphereRoll-v1",), control_dts=(0.1,), tasks=("step", "paper_circle"), seeds=(0,),
+    conditions=("disturbance",), robust_envs=("SphereRoll-v1",), robust_dts=(0.1,),
+    robust_tasks=("paper_circle",),
+)
+
+
+def _check_choice(values, allowed, name):
+    for value in values:
+        if value not in allowed:
+            raise ValueError(f"{name} must be drawn from {tuple(allowed)}, got {value!r}")
+
+
+def check_config(cfg: Config) -> None:
+    _check_choice(cfg.envs, ENVS, "envs")
+    _check_choice(cfg.robust_envs, ENVS, "robust_envs")
+    _check_choice(cfg.tasks, TASKS, "tasks")
+    _check_choice(cfg.robust_tasks, TASKS, "robust_tasks")
+    _check_choice(cfg.policies, POLICIES, "policies")
+    _check_choice(cfg.conditions, tuple(CONDITIONS), "conditions")
+    for dt in (*cfg.control_dts, *cfg.robust_dts):
+        if not (isinstance(dt, (int, float)) and dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"control_dts must be times in (0, inf) s, got {dt!r}")
+    if not cfg.seeds:
+        raise ValueError("seeds must hold at least one seed")
+
+
+# -- policies ---------------------------------------------------------------------------------
+def controller_model(env_id: str) -> str:
+    return "paper" if env_id == "SphereRoll-v0" else "rolling"
+
+
+def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
+    """The policy ``name`` for ``env_id`` at ``control_dt``, or None where it does not exist."""
+    model = controller_model(env_id)
+    if name == "CT-paper":
+        return ComputedTorquePD(1.0, 1.0, model=model)
+    if name == "CT-tuned":
+        return ComputedTorquePD(model=model, **CT_TUNED)
+    if name == "FuzzyPD":
+        return FuzzyPD(model=model)
+    if name == "LQR":
+        return LQR(control_dt, model=model)
+    if name in LEARNED:
+        agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
+        key = (name.lower(), agent_env)
+        for algo, e, dt in available(pretrained_dir):
+            if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):
+                return load_pretrained(algo, agent_env, control_dt, directory=pretrained_dir)
+        return None
+    raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
+
+
+# -- rollouts ---------------------------------------------------------------------------------
+def task_argument(task: str):
+    return Circle(1.0, 20.0) if task == "paper_circle" else task
+
+
+def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
+    """One episode per seed, all at once in the native vector env; records like ``rollout``."""
+    venv = gym.make_vec(env_id, num_envs=len(seeds), task=task_argument(task),
+                        control_dt=control_dt, **env_kwargs)
+    obs, info = venv.reset(seed=[int(s) for s in seeds])
+    pos, ref, err, torque = [info["position"]], [info["reference"]], [info["tracking_error"]], []
+    nonfinite = np.array(info["nonfinite"], dtype=bool)
+    while True:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = venv.step(action)
+        pos.append(info["position"])
+        ref.append(info["reference"])
+        err.append(info["tracking_error"])
+        torque.append(info["torque"])
+        nonfinite |= np.asarray(info["nonfinite"], dtype=bool)
+        if np.any(terminated | truncated):
+            break
+    venv.close()
+    pos, ref, torque = np.array(pos), np.array(ref), np.array(torque)
+    return [
+        {"position": pos[:, i], "reference": ref[:, i], "torque": torque[:, i],
+         "dt": control_dt, "nonfinite": bool(nonfinite[i])}
+        for i in range(len(seeds))
+    ]
+
+
+def run_single(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
+    """One episode per seed in a single env (for envs without a native vector env)."""
+    env = gym.make(env_id, task=task_argument(task), control_dt=control_dt, **env_kwargs)
+    out = []
+    for seed in seeds:
+        rec = rollout(env, policy, seed=int(seed))
+        out.append({"position": rec["position"], "reference": rec["reference"],
+                    "torque": rec["torque"], "dt": control_dt, "nonfinite": bool(rec["nonfinite"])})
+    env.close()
+    return out
+
+
+def has_vector(env_id: str) -> bool:
+    return registry[env_id].vector_entry_point is not None
+
+
+def episode_metrics(rec: dict, task: str) -> dict[str, float]:
+    """Tracking, torque and (step task) step-response metrics of one recorded episode."""
+    out = tracking_metrics(rec["position"], rec["reference"])
+    out.update(torque_metrics(rec["torque"], rec["dt"]))
+    out["failed"] = bool(rec["nonfinite"] or not out["max_error"] < FAIL_ERROR)
+    if task == "step":
+        start, target = rec["position"][0], rec["reference"][0]
+        dist = float(np.linalg.norm(target - start))
+        toward = (rec["position"] - start) @ ((target - start) / dist)
+        time_s = np.arange(len(toward)) * rec["dt"]
+        sm = step_metrics(time_s, toward, dist)
+        out.update({k: sm[k] for k in ("rise_time", "overshoot", "settling_time")})
+    return out
+
+
+# -- the benchmark ----------------------------------------------------------------------------
+def jobs(cfg: Config) -> list[tuple]:
+    """``(env_id, control_dt, task, condition)`` of every run group."""
+    out = []
+    for env_id in cfg.envs:
+        if env_id not in registry:
+            continue
+        for dt in cfg.control_dts:
+            for task in cfg.tasks:
+                out.append((env_id, dt, task, "nominal"))
+    for cond in cfg.conditions:
+        for env_id in cfg.robust_envs:
+            if env_id not in registry:
+                continue
+            for dt in cfg.robust_dts:
+                for task in cfg.robust_tasks:
+                    out.append((env_id, dt, task, cond))
+    return out
+
+
+def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dict]:
+    """Run the benchmark; returns ``(rows, summary, traces)`` (traces feed the plots)."""
+    check_config(cfg)
+    from tqdm.auto import tqdm
+
+    work = [(job, name) for job in jobs(cfg) for name in cfg.policies]
+    rows: list[dict] = []
+    traces: dict = {}
+    for (env_id, dt, task, cond), name in tqdm(work, desc="benchmark", disable=not progress):
+        policy = make_policy(name, env_id, dt, cfg.pretrained_dir)
+        if policy is None:
+            continue
+        runner = run_vector if has_vector(env_id) else run_single
+        t0 = time.perf_counter()
+        records = runner(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
+        wall = (time.perf_counter() - t0) / len(records)
+        for seed, rec in zip(cfg.seeds, records, strict=True):
+            row = {"env": env_id, "control_dt": dt, "task": task, "condition": cond,
+                   "policy": name, "seed": int(seed), "wall_time_s": round(wall, 4)}
+            row.update(episode_metrics(rec, task))
+            rows.append(row)
+        if cond == "nominal" and task == "paper_circle":
+            traces[(env_id, dt, name)] = records[0]
+    return rows, summarize(rows), traces
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """Mean and worst RMS (and mean max error, failures) per condition and policy."""
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for row in rows:
+        key = (row["env"], row["control_dt"], row["task"], row["condition"], row["policy"])
+        groups[key].append(row)
+    out = []
+    for (env_id, dt, task, cond, name), group in groups.items():
+        rms = np.array([r["rms_error"] for r in group])
+        out.append({
+            "env": env_id, "control_dt": dt, "task": task, "condition": cond, "policy": name,
+            "seeds": len(group), "rms_error_mean": float(rms.mean()),
+            "rms_error_worst": float(rms.max()),
+            "max_error_mean": float(np.mean([r["max_error"] for r in group])),
+            "effort_mean": float(np.mean([r["effort"] for r in group])),
+            "failed": int(sum(r["failed"] for r in group)),
+        })
+    return out
+
+
+def best_by_family(summary: list[dict], task: str = "paper_circle") -> list[dict]:
+    """Per (env, control_dt): the best classical and the best learned policy on ``task``."""
+    cells: dict[tuple, dict] = defaultdict(dict)
+    for s in summary:
+        if s["task"] == task and s["condition"] == "nominal":
+            cells[(s["env"], s["control_dt"])][s["policy"]] = s["rms_error_mean"]
+    out = []
+    for (env_id, dt), by_policy in cells.items():
+        classical = {p: v for p, v in by_policy.items() if p in CLASSICAL}
+        learned = {p: v for p, v in by_policy.items() if p in LEARNED}
+        entry = {"env": env_id, "control_dt": dt}
+        for fam, d in (("classical", classical), ("learned", learned)):
+            if d:
+                best = min(d, key=d.get)
+                entry[f"best_{fam}"] = best
+                entry[f"best_{fam}_rms"] = d[best]
+        out.append(entry)
+    return out
+
+
+# -- output -----------------------------------------------------------------------------------
+def fmt_mm(value: float) -> str:
+    if not math.isfinite(value):
+        return "nan"
+    mm = 1000.0 * value
+    return f"{mm:.1f}" if mm < 1000 else f"{value:.3g} m"
+
+
+def table_rows(summary: list[dict], policies, condition_filter=None):
+    """Rows ``(env, dt, task, condition, cells...)`` of mean RMS in mm per policy."""
+    cells: dict[tuple, dict] = defaultdict(dict)
+    for s in summary:
+        if condition_filter is not None and not condition_filter(s["condition"]):
+            continue
+        mark = "*" if s["failed"] else ""
+        cells[(s["env"], s["control_dt"], s["task"], s["condition"])][s["policy"]] = (
+            fmt_mm(s["rms_error_mean"]) + mark
+        )
+    return [(*key, *(cells[key].get(p, "-") for p in policies)) for key in cells]
+
+
+def short_env(env_id: str) -> str:
+    return env_id.replace("SphereRoll", "").lstrip("-")
+
+
+def print_tables(summary: list[dict], policies) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(width=max(120, Console().width))
+    for title, filt in (("nominal", lambda c: c == "nominal"),
+                        ("robustness", lambda c: c != "nominal")):
+        rows = table_rows(summary, policies, filt)
+        if not rows:
+            continue
+        table = Table(title=f"RMS tracking error, mm, mean over seeds ({title}; * = a run failed)")
+        for col in ("env", "dt s", "task", "condition", *policies):
+            table.add_column(col, justify="right" if col in policies else "left", no_wrap=True)
+        for env_id, dt, *rest in rows:
+            table.add_row(short_env(env_id), f"{dt:g}", *map(str, rest))
+        console.print(table)
+
+
+def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
+    """Markdown table of mean RMS (mm) on ``task``, nominal plant, one row per env and period."""
+    lines = ["| env | control_dt (s) | " + " | ".join(policies) + " |",
+             "|---|---|" + "---|" * len(policies)]
+    for row in table_rows(summary, policies, lambda c: c == "nominal"):
+        if row[2] == task:
+            lines.append(f"| {row[0]} | {row[1]:g} | " + " | ".join(row[4:]) + " |")
+    return "\n".join(lines)
+
+
+def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k))
+    with open(out / "results.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    with open(out / "summary.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(summary[0]))
+        writer.writeheader()
+        writer.writerows(summary)
+    agents_info = [
+        {"algo": a, "env_id": e, "control_dt": dt}
+        for a, e, dt in available(cfg.pretrained_dir)
+    ]
+    doc = {
+        "config": dataclasses.asdict(cfg),
+        "conditions": CONDITIONS,
+        "ct_tuned": CT_TUNED,
+        "pretrained": agents_info,
+        "wall_time_s": round(wall, 1),
+        "best_on_paper_circle": best_by_family(summary),
+        "summary": summary,
+        "rows": rows,
+    }
+    (out / "results.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
+    if cfg.plots:
+        plot_all(out, cfg, summary, traces)
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    raise TypeError(f"not JSON serializable: {type(value)!r}")
+
+
+def plot_all(out: Path, cfg: Config, summary, traces) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    # 1. Paths on the paper circle, one panel per (env, dt) with RL agents.
+    panels = sorted({(e, dt) for (e, dt, _) in traces if dt >= 0.01})
+    if not panels:
+        panels = sorted({(e, dt) for (e, dt, _) in traces})
+    if panels:
+        fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.4), squeeze=False)
+        for ax, (env_id, dt) in zip(axes[0], panels, strict=True):
+            first = True
+            for (e, d, name), rec in traces.items():
+                if (e, d) != (env_id, dt):
+                    continue
+                if first:
+                    ax.plot(*rec["reference"].T, "k--", lw=1.2, label="reference")
+                    first = False
+                if np.max(np.abs(rec["position"])) < 3:
+                    ax.plot(*rec["position"].T, lw=1, label=name)
+            ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=9)
+            ax.set_aspect("equal")
+            ax.set_xlim(-1.4, 1.4)
+            ax.set_ylim(-1.4, 1.4)
+            ax.set_xlabel("x (m)")
+        axes[0][0].set_ylabel("y (m)")
+        axes[0][-1].legend(fontsize=7, loc="center")
+        fig.suptitle("Paper circle from rest (diverging runs not drawn)", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(out / "paths.png", dpi=90)
+        plt.close(fig)
+
+    # 2. Step responses: 0.2 m (1 rad) step, per env at the first RL period.
+    envs = [e for e in cfg.envs if e in registry and has_vector(e)]
+    dts = [dt for dt in cfg.control_dts if dt >= 0.01] or list(cfg.control_dts)
+    if envs and dts:
+        fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.6), squeeze=False)
+        for ax, env_id in zip(axes[0], envs, strict=True):
+            env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
+            for name in cfg.policies:
+                policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir)
+                if policy is None:
+                    continue
+                rec = rollout(env, policy, seed=0)
+                x = rec["position"][:, 0]
+                if np.max(np.abs(x)) < 1:
+                    ax.plot(rec["time"], x / 0.2, lw=1, label=name)
+            ax.axhline(1.0, color="k", ls="--", lw=0.8)
+            ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
+            ax.set_xlabel("t (s)")
+            ax.set_ylim(-0.2, 1.5)
+        axes[0][0].set_ylabel("distance / 0.2 m")
+        axes[0][-1].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "step_responses.png", dpi=90)
+        plt.close(fig)
+
+    # 3. Bar chart: mean RMS per condition (paper circle), policies side by side, log scale.
+    conds = [s for s in summary if s["task"] == "paper_circle"]
+    if conds:
+        labels = sorted({(s["env"], s["control_dt"], s["condition"]) for s in conds},
+                        key=lambda k: (k[0], k[1], k[2] != "nominal", k[2]))
+        names = [p for p in cfg.policies if any(s["policy"] == p for s in conds)]
+        value = {(s["env"], s["control_dt"], s["condition"], s["policy"]): s["rms_error_mean"]
+                 for s in conds}
+        fig, ax = plt.subplots(figsize=(max(6, 0.55 * len(labels) * len(names) / 2.5), 4.2))
+        width = 0.8 / len(names)
+        for k, name in enumerate(names):
+            vals = [1000 * min(value.get((*lab, name), np.nan), 10.0) for lab in labels]
+            ax.bar(np.arange(len(labels)) + k * width, vals, width, label=name)
+        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
+        ax.set_xticklabels([f"{e.replace('SphereRoll', '')} {dt:g}s\n{c}" for e, dt, c in labels],
+                           fontsize=6, rotation=60, ha="right")
+        ax.set_yscale("log")
+        ax.set_ylabel("RMS error, mm (capped at 10 m)")
+        ax.set_title("Paper circle: RMS tracking error per condition")
+        ax.legend(fontsize=7, ncol=len(names))
+        fig.tight_layout()
+        fig.savefig(out / "errors.png", dpi=90)
+        plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m agents.benchmark",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default="docs/benchmark", help="output directory")
+    parser.add_argument("--quick", action="store_true", help="a tiny grid (smoke test)")
+    parser.add_argument("--envs", nargs="+", help=f"subset of {ENVS}")
+    parser.add_argument("--control-dts", nargs="+", type=float, help="control periods, s")
+    parser.add_argument("--tasks", nargs="+", help=f"subset of {TASKS}")
+    parser.add_argument("--policies", nargs="+", help=f"subset of {POLICIES}")
+    parser.add_argument("--seeds", nargs="+", type=int, help="seeds (default 0 1 2)")
+    parser.add_argument("--no-robustness", action="store_true", help="nominal plant only")
+    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--pretrained-dir", help="directory of agents (default: shipped)")
+    ns = parser.parse_args(argv)
+    cfg = QUICK if ns.quick else Config()
+    changes: dict[str, Any] = {}
+    for name in ("envs", "control_dts", "tasks", "policies", "seeds"):
+        if getattr(ns, name):
+            changes[name] = tuple(getattr(ns, name))
+    if ns.no_robustness:
+        changes["conditions"] = ()
+    if ns.no_plots:
+        changes["plots"] = False
+    if ns.pretrained_dir:
+        changes["pretrained_dir"] = ns.pretrained_dir
+    cfg = dataclasses.replace(cfg, **changes)
+    try:
+        check_config(cfg)
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    start = time.time()
+    rows, summary, traces = run(cfg, progress=not ns.no_progress)
+    wall = time.time() - start
+    print_tables(summary, cfg.policies)
+    write_outputs(Path(ns.out), cfg, rows, summary, traces, wall)
+    print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
+
+
+if __name__ == "__main__":
+    main()

@@ -218,7 +218,7 @@ def state_to_mujoco(state, params: SphereParams | dict | None = None, height: fl
 
 
 @numba.njit(cache=True)
-def _observe3d(qpos, qvel, ref, obs, aux):
+def _observe3d(qpos, qvel, ref, radius, obs, aux):
     """Observation (SphereRoll-v1 layout) and 3D extras from ``qpos``, ``qvel``."""
     w, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
     norm = math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
@@ -289,9 +289,12 @@ def _observe3d(qpos, qvel, ref, obs, aux):
     heading = math.atan2(r10, r00)
     aux[3] = heading  # the axle's direction on the ground
     aux[4] = math.asin(min(1.0, max(-1.0, r20)))  # axle tilt above the horizontal
-    # velocity of the shell point on the floor below the centre (rolling: zero)
-    sx = vx - pz * wy
-    sy = vy + pz * wx
+    # velocity of the shell's material point at the contact (rolling: zero). MuJoCo's soft
+    # contact lets the shell sink by depth = radius - pz and puts the contact point halfway
+    # into it, (radius + pz) / 2 below the centre; off the floor, the shell's lowest point.
+    below = 0.5 * (radius + min(pz, radius))
+    sx = vx - below * wy
+    sy = vy + below * wx
     aux[5] = math.sqrt(sx * sx + sy * sy)
     aux[6] = ang_x
     aux[7] = ang_y
@@ -381,7 +384,9 @@ class SphereRoll3DEnv(gym.Env):
     ``position``, ``reference``, ``tracking_error``, ``torque``, ``nonfinite``; and the 3D
     extras ``heading`` (rad, the axle's direction on the ground measured from the x axis; 0 at
     reset), ``axle_tilt`` (rad, the axle's angle above the horizontal), ``slip_speed`` (m/s,
-    the horizontal velocity of the shell point on the floor below the centre),
+    the horizontal velocity of the shell's material point at the contact point; MuJoCo's
+    contact is soft, the shell sinks about 5e-7 m into the floor at the defaults and the
+    contact point is halfway into that depth),
     ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical),
     ``pendulum_tilt`` (rad, the pendulum's angles ``(a_x, a_y)`` from the vertical as above but
     in the heading frame, whose x axis is the axle's ground projection), ``qpos`` and
@@ -523,7 +528,7 @@ class SphereRoll3DEnv(gym.Env):
         self._steps = 0
         self._finite = True
         self._reference(0.0)
-        _observe3d(data.qpos, data.qvel, self._ref, self._obs, self._aux)
+        _observe3d(data.qpos, data.qvel, self._ref, self.params.radius, self._obs, self._aux)
         return self._observation(), self._info()
 
     def step(self, action):
@@ -563,7 +568,7 @@ class SphereRoll3DEnv(gym.Env):
             self._ref[:] = ref
         else:
             self._reference(t_next)
-        _observe3d(data.qpos, data.qvel, self._ref, self._obs, self._aux)
+        _observe3d(data.qpos, data.qvel, self._ref, self.params.radius, self._obs, self._aux)
         reward = -self.control_dt * (
             self.weights[0] * self._aux[AUX_ERR] + self.weights[1] * (ax * ax + ay * ay)
         )

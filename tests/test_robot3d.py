@@ -156,6 +156,21 @@ def test_energy_balance_and_no_slip_with_both_motors():
     assert abs(work) > 0.1  # J: the motors did real work
     assert abs(change - work) < 1e-3 * abs(work)
     assert max(info["slip_speed"] for info in infos) < 1e-5
+    # independently: MuJoCo's own contact point and the shell's velocity there
+    model, scratch = env.mj_model, mujoco.MjData(env.mj_model)
+    shell = model.body("shell").id
+    velocity = np.zeros(6)
+    worst = 0.0
+    for info in infos[1::10]:
+        scratch.qpos[:], scratch.qvel[:] = info["qpos"], info["qvel"]
+        mujoco.mj_forward(model, scratch)
+        assert scratch.ncon == 1
+        mujoco.mj_objectVelocity(model, scratch, mujoco.mjtObj.mjOBJ_BODY, shell, velocity, 0)
+        arm = scratch.contact[0].pos - scratch.xpos[shell]
+        point = velocity[3:] + np.cross(velocity[:3], arm)
+        worst = max(worst, float(np.hypot(point[0], point[1])))
+        assert abs(np.hypot(point[0], point[1]) - info["slip_speed"]) < 1e-7
+    assert worst < 1e-5
     assert max(abs(info["axle_tilt"]) for info in infos) > 0.05  # a genuinely 3D run
 
 
@@ -383,3 +398,14 @@ def test_rgb_array_rendering():
     assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
     assert frame.std() > 1.0  # not a blank image
     env.close()
+
+
+def test_rendering_without_gl_names_what_is_missing(monkeypatch):
+    def no_context(*args, **kwargs):
+        raise ImportError("Failed to import OpenGL backend")
+
+    monkeypatch.setattr(mujoco, "Renderer", no_context)
+    env = SphereRoll3DEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="MUJOCO_GL=egl.*MUJOCO_GL=osmesa"):
+        env.render()

@@ -8,6 +8,7 @@ a matrix-exponential zero-order hold and Stable-Baselines3's ``evaluate_policy``
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -191,6 +192,25 @@ def test_lqr_gain_matches_python_control_and_an_independent_zoh():
                                        ctl.torque_weight)
             np.testing.assert_allclose(ctl.gain, np.ravel(k), rtol=1e-6)
             assert np.all(np.abs(poles) < 1)
+
+
+def test_linearized_zeros_explain_the_internal_dynamics():
+    """theta / tau zeros: +-sqrt(mp g l / (b - d)) (real: non-minimum phase) on the corrected
+    model, +-7.0i (undamped pendulum) on the printed one."""
+    signal = pytest.importorskip("scipy.signal")
+    out = np.array([[1.0, 0.0, 0.0, 0.0]])
+    zeros = {}
+    for model in ("rolling", "paper"):
+        a_c, b_c, _ = AxisModel(None, model).linearized()
+        with warnings.catch_warnings():  # the leading numerator coefficients are ~1e-16
+            warnings.simplefilter("ignore", signal.BadCoefficients)
+            zpk = signal.ss2zpk(a_c, b_c, out, np.zeros((1, 1)))
+        zeros[model] = np.sort_complex(zpk[0])
+    m = AxisModel(None, "rolling")
+    rhp = math.sqrt(m.mgl / (m.b - m.d))
+    np.testing.assert_allclose(zeros["rolling"], [-rhp, rhp], atol=1e-6)
+    np.testing.assert_allclose(np.abs(zeros["paper"].imag), 7.004, atol=1e-3)
+    np.testing.assert_allclose(zeros["paper"].real, 0.0, atol=1e-6)
 
 
 def test_linearized_rolling_model_has_the_documented_eigenvalues():

@@ -1,6 +1,6 @@
 """Speed of SphereRoll3D-v0 against raw MuJoCo stepping, measured in the same run.
 
-    python scripts/bench_robot3d.py [--seconds 1] [--rounds 5]
+    python scripts/bench_robot3d.py [--seconds 0.5] [--rounds 11]
 
 One env step at ``control_dt=0.01`` simulates 10 MuJoCo steps of 1 ms (RK4). The script
 times, in alternating rounds on the same compiled model (robot rolling and turning):
@@ -60,8 +60,8 @@ def raw_rate(model, data, start_state, substeps: int, seconds: float, nstep: boo
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seconds", type=float, default=1.0, help="time per measurement, s")
-    parser.add_argument("--rounds", type=int, default=5, help="alternating rounds")
+    parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
+    parser.add_argument("--rounds", type=int, default=11, help="alternating rounds")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     env = gym.make("SphereRoll3D-v0", control_dt=CONTROL_DT, task="circle", episode_time=30.0)

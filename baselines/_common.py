@@ -38,22 +38,19 @@ _GATHER = np.concatenate(
 )  # flat: columns 2k, 2k + 1 of the gathered array are quantity k for axes 0, 1
 
 
-def check_real(value, name: str, low: float = 0.0, *, inclusive: bool = False,
-               high: float = math.inf) -> float:
-    """``value`` as a float in ``(low, high)`` (``[low, high)`` if ``inclusive``).
+def check_real(value, name: str, low: float = 0.0, high: float = math.inf) -> float:
+    """``value`` as a float in the open interval ``(low, high)``.
 
     Raises ``ValueError`` naming ``name`` and the allowed range otherwise.
     """
-    lo_br = "[" if inclusive else "("
-    allowed = f"{lo_br}{low:g}, {high:g})"
+    allowed = f"({low:g}, {high:g})"
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a real number in {allowed}, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a real number in {allowed}, got {value!r}") from None
-    ok = math.isfinite(out) and (out >= low if inclusive else out > low) and out < high
-    if not ok:
+    if not (math.isfinite(out) and low < out < high):
         raise ValueError(f"{name} must be in {allowed}, got {value!r}")
     return out
 

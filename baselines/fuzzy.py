@@ -234,6 +234,7 @@ class FuzzyPD(ComputedTorquePD):
     def __init__(self, params=None, model: str = "paper", error_gain: float = 1.0,
                  rate_gain: float = 1.0, output_gain: float = 2.0, singular_tol: float = 0.1,
                  surface_points: int = 601):
+        # kp, kv of the base class are unused: outer_loop below replaces the PD term
         super().__init__(kp=1.0, kv=1.0, params=params, model=model, singular_tol=singular_tol)
         self.error_gain = check_real(error_gain, "error_gain")
         self.rate_gain = check_real(rate_gain, "rate_gain")

@@ -24,8 +24,6 @@ to accelerate at the reference's ``dd q1_d`` with the pendulum at a constant ang
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from ._common import AxisModel, BasePolicy, check_real, decode
 
@@ -39,6 +37,8 @@ DEFAULT_TORQUE_WEIGHT = 4.0
 
 def discrete_axis_model(axis_model: AxisModel, control_dt: float):
     """Zero-order-hold discretization ``(A_d, B_d)`` of the linearized axis at ``control_dt``."""
+    import scipy.signal  # the [control] extra; imported here so ``import baselines`` needs none
+
     a_c, b_c, _ = axis_model.linearized()
     a_d, b_d, *_ = scipy.signal.cont2discrete(
         (a_c, b_c, np.eye(4), np.zeros((4, 1))), control_dt, method="zoh"
@@ -48,6 +48,8 @@ def discrete_axis_model(axis_model: AxisModel, control_dt: float):
 
 def lqr_gain(a_d, b_d, q, r):
     """Gain ``K`` of ``u = -K x`` minimizing ``sum x' Q x + u' R u`` (discrete Riccati)."""
+    import scipy.linalg
+
     p = scipy.linalg.solve_discrete_are(a_d, b_d, q, r)
     return np.linalg.solve(r + b_d.T @ p @ b_d, b_d.T @ p @ a_d)
 

@@ -228,10 +228,11 @@ def turning_radius_study(params: SphereParams | None = None,
 def controller_study(params: SphereParams | None = None):
     """The classical baselines on their design model and on the 3D robot (closed loop).
 
-    Each controller runs on the decoupled env of the model it was designed on and on
-    SphereRoll3D-v0, through ``baselines.rollout``, on two paths that use both axes: a
-    diagonal step to (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m, period 20 s,
-    started at rest on it). Returns ``[]`` if the ``baselines`` package is not importable.
+    Each controller runs on the decoupled env of the model it was designed on, on
+    SphereRoll-v1 and on SphereRoll3D-v0, through ``baselines.rollout``, on two paths that use
+    both axes: a diagonal step to (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m,
+    period 20 s, started at rest on it). Returns ``[]`` if the ``baselines`` package is not
+    importable.
     """
     try:
         import baselines
@@ -257,13 +258,14 @@ def controller_study(params: SphereParams | None = None):
             kwargs = {"task": task, "control_dt": CONTROL_DT, "episode_time": seconds,
                       "params": params}
             envs = {"design": SphereRollEnv(model=model, **kwargs),
+                    "v1": SphereRollEnv(model="rolling", **kwargs),
                     "3d": SphereRoll3DEnv(**kwargs)}
             for name, env in envs.items():
                 rec = baselines.rollout(env, make(), seed=0)
                 metrics = baselines.tracking_metrics(rec["position"], rec["reference"])
                 row[f"{name}_rms_m"] = metrics["rms_error"]
                 row[f"{name}_final_m"] = float(rec["tracking_error"][-1])
-                row[f"{name}_end"] = (f"diverged at {rec['time'][-1]:.2f} s"
+                row[f"{name}_end"] = (f"unstable, ended at {rec['time'][-1]:.2f} s"
                                       if bool(rec["nonfinite"]) else "ran to the end")
             rows.append(row)
     return rows
@@ -321,6 +323,7 @@ CONTROLLER_COLUMNS = {
     "controller": "controller",
     "task": "task",
     "design_rms_m": "RMS error, design model (m)",
+    "v1_rms_m": "RMS error, v1 (m)",
     "3d_rms_m": "RMS error, 3D (m)",
     "design_final_m": "final error, design model (m)",
     "3d_final_m": "final error, 3D (m)",

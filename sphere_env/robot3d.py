@@ -167,7 +167,20 @@ def build_mjcf(params: SphereParams | dict | None = None, physics_dt: float = 0.
 
 
 def build_model(params: SphereParams | dict | None = None, physics_dt: float = 0.001):
-    """Compile :func:`build_mjcf` into a ``mujoco.MjModel``."""
+    """Compile :func:`build_mjcf` into a model.
+
+    Parameters
+    ----------
+    params : SphereParams, dict or None
+    physics_dt : float
+        MuJoCo time step in s.
+
+    Returns
+    -------
+    mujoco.MjModel
+        Bodies ``shell`` (free joint) and ``pendulum`` (hinges ``alpha``, ``beta``), motors
+        ``tau_x``, ``tau_y``, the ``floor`` and a mocap ``target`` marker (visual only).
+    """
     return mujoco.MjModel.from_xml_string(build_mjcf(params, physics_dt))
 
 
@@ -196,10 +209,26 @@ def state_to_mujoco(state, params: SphereParams | dict | None = None, height: fl
     state : array_like, shape (8,)
     params : SphereParams, dict or None
     height : float, optional
-        Height of the centre, m; default ``radius`` (the env uses its settled contact height).
+        Height of the centre in m, in (0, inf); default ``radius`` (the env uses the height
+        at which the resting robot settles into the soft contact).
+
+    Returns
+    -------
+    qpos : ndarray, shape (9,)
+        Centre position (3), shell quaternion (4, ``w x y z``), hinge angles ``alpha``, ``beta``.
+    qvel : ndarray, shape (8,)
+        Centre velocity (3, world frame), shell angular velocity (3, shell frame), hinge rates.
     """
     p = as_params(params)
     s = _config.initial_state(state)
+    if height is not None:
+        try:
+            height = float(height)
+        except (TypeError, ValueError):
+            raise ValueError(f"height must be a length in (0, inf) m, got {height!r}") from None
+        if not (math.isfinite(height) and height > 0.0):
+            raise ValueError(f"height must be a length in (0, inf) m, got {height!r}")
+
     theta, alpha, phi, beta, dtheta, dalpha, dphi, dbeta = s
     radius = p.radius
     qpos = np.zeros(9)
@@ -654,7 +683,11 @@ class SphereRoll3DEnv(gym.Env):
         return rot.reshape(3, 3) @ data.qvel[3:6]
 
     def hinge_angles(self) -> np.ndarray:
-        """MuJoCo's hinge angles ``(alpha, beta)`` of the gimbal, rad."""
+        """The gimbal's hinge angles ``(alpha, beta)`` in rad, relative to the shell.
+
+        The motor work over a control step is ``info["torque"] @ (change of these)``, since
+        the torque is held constant over the step.
+        """
         return self.mj_data.qpos[QPOS_ALPHA:QPOS_BETA + 1].copy()
 
     def energy(self) -> float:

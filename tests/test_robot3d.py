@@ -345,6 +345,9 @@ def test_state_conversion_is_rolling_without_slip():
     np.testing.assert_allclose(omega, [-1.5, -0.8, 0.0], atol=1e-15)
     contact = qvel[:3] + np.cross(omega, [0.0, 0.0, -0.2])
     np.testing.assert_allclose(contact, 0.0, atol=1e-15)
+    for height in (0.0, np.nan, "low"):
+        with pytest.raises(ValueError, match="height"):
+            state_to_mujoco(np.zeros(8), height=height)
 
 
 # -- every classical policy runs through the same evaluation loop ----------------------------

@@ -243,6 +243,23 @@ def test_gym_make_and_checker():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped, skip_render_check=True)
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_checker.check_env(env.unwrapped, warn=True)
+
+
+def test_pickle_round_trip_continues_identically():
+    import pickle
+
+    env = SphereRoll3DEnv(task="line")
+    env.reset(seed=5)
+    for _ in range(10):
+        env.step(np.array([0.4, -0.2]))
+    clone = pickle.loads(pickle.dumps(env))
+    for _ in range(10):
+        np.testing.assert_array_equal(env.step(np.array([0.1, 0.3]))[0],
+                                      clone.step(np.array([0.1, 0.3]))[0])
 
 
 def test_reward_formula_and_saturation():

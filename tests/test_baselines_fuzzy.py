@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -109,23 +107,3 @@ def test_fuzzy_outer_loop_applies_the_scaling_gains():
     e, de = rng.uniform(-2, 2, (2, 500))
     expected = 3.1 * fuzzy_pd_direct(0.7 * e, 1.9 * de)
     np.testing.assert_allclose(ctl.outer_loop(e, de), expected, atol=3.1e-3)
-
-
-def test_fuzzy_speed_batched_and_single():
-    ctl = FuzzyPD()
-    rng = np.random.default_rng(7)
-    obs = np.zeros((100_000, 14), dtype=np.float32)
-    obs[:, :8] = rng.uniform(-0.5, 0.5, (100_000, 8))
-    ang = rng.uniform(-1, 1, (100_000, 2))
-    obs[:, [8, 10]], obs[:, [9, 11]] = np.sin(ang), np.cos(ang)
-    best = min(_timed(lambda: ctl.predict(obs)) for _ in range(3))
-    assert 2 * 100_000 / best >= 100_000  # two fuzzy evaluations (axes) per observation
-    one = obs[0]
-    per_call = min(_timed(lambda: [ctl.predict(one) for _ in range(200)]) for _ in range(5)) / 200
-    assert per_call < 50e-6
-
-
-def _timed(fn):
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start

@@ -78,8 +78,8 @@ QVEL_ALPHA, QVEL_BETA = 6, 7
 # aux layout of the observation kernel.
 AUX_X, AUX_Y, AUX_ERR, AUX_HEADING, AUX_TILT, AUX_SLIP = range(6)
 AUX_ANG_X, AUX_ANG_Y, AUX_RATE_X, AUX_RATE_Y, AUX_VX, AUX_VY = range(6, 12)
-AUX_TILT_FORWARD, AUX_TILT_SIDE = 12, 13
-AUX3D_DIM = 14
+AUX_TILT_FORWARD, AUX_TILT_SIDE, AUX_YAW_RATE = 12, 13, 14
+AUX3D_DIM = 15
 
 # Reset is refused for a penetration settling that takes longer than this (s).
 _SETTLE_TIME = 0.5
@@ -337,6 +337,7 @@ def _observe3d(qpos, qvel, ref, radius, obs, aux):
     hy = -sh * ux + ch * uy
     aux[12] = math.atan2(hy, -uz)
     aux[13] = math.atan2(-hx, math.sqrt(hy * hy + uz * uz))
+    aux[14] = wz
 
 
 class SphereRoll3DEnv(gym.Env):
@@ -635,10 +636,11 @@ class SphereRoll3DEnv(gym.Env):
     def _info(self) -> dict[str, Any]:
         aux = self._aux
         data = self.mj_data
+        state = self.state
         return {
             "time": self._steps * self.control_dt,
-            "q": self.state[:4],
-            "qd": self.state[4:],
+            "q": state[:4],
+            "qd": state[4:],
             "position": aux[AUX_X:AUX_Y + 1].copy(),
             "reference": self._ref[:2].copy(),
             "tracking_error": float(aux[AUX_ERR]),
@@ -647,7 +649,7 @@ class SphereRoll3DEnv(gym.Env):
             "heading": float(aux[AUX_HEADING]),
             "axle_tilt": float(aux[AUX_TILT]),
             "slip_speed": float(aux[AUX_SLIP]),
-            "yaw_rate": float(self.shell_angular_velocity[2]),
+            "yaw_rate": float(aux[AUX_YAW_RATE]),
             "pendulum_tilt": aux[AUX_TILT_FORWARD:AUX_TILT_SIDE + 1].copy(),
             "qpos": data.qpos.copy(),
             "qvel": data.qvel.copy(),

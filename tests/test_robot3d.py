@@ -114,6 +114,40 @@ def test_observation_equals_v1_for_single_axis_states():
     assert obs3[Obs.COS_ALPHA_REL] == pytest.approx(math.cos(2.5), abs=1e-6)
 
 
+def test_observation_and_extras_match_mujoco_kinematics():
+    """The kernel's angles, rates and extras against MuJoCo's own forward kinematics."""
+    env = SphereRoll3DEnv(task=HOLD, episode_time=3.0)
+    env.reset(options={"initial_state": [0.2, 0.9, -0.4, -0.1, 1.0, -1.5, 2.0, 0.5]})
+    model, scratch = env.mj_model, mujoco.MjData(env.mj_model)
+    shell, pend = model.body("shell").id, model.body("pendulum").id
+    length = env.params.pendulum_length
+    velocity = np.zeros(6)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        for _ in range(10):
+            obs, _, _, _, info = env.step(rng.uniform(-0.3, 0.3, 2))
+        scratch.qpos[:], scratch.qvel[:] = info["qpos"], info["qvel"]
+        mujoco.mj_forward(model, scratch)
+        axle = scratch.xmat[shell].reshape(3, 3)[:, 0]
+        assert info["heading"] == pytest.approx(math.atan2(axle[1], axle[0]), abs=1e-12)
+        assert info["axle_tilt"] == pytest.approx(math.asin(axle[2]), abs=1e-12)
+        u = (scratch.xipos[pend] - scratch.xpos[shell]) / length
+        ang_x, ang_y = math.atan2(u[1], -u[2]), math.atan2(-u[0], math.hypot(u[1], u[2]))
+        np.testing.assert_allclose(obs[[Obs.SIN_ALPHA_REL, Obs.COS_ALPHA_REL]],
+                                   [math.sin(ang_x), math.cos(ang_x)], atol=1e-6)
+        np.testing.assert_allclose(obs[[Obs.SIN_BETA_REL, Obs.COS_BETA_REL]],
+                                   [math.sin(ang_y), math.cos(ang_y)], atol=1e-6)
+        # rates: velocity of the pendulum's centre of mass relative to the sphere's centre
+        mujoco.mj_objectVelocity(model, scratch, mujoco.mjtObj.mjOBJ_BODY, pend, velocity, 0)
+        omega = velocity[:3]
+        du = np.cross(omega, u)
+        rate_x = (-u[2] * du[1] + u[1] * du[2]) / (u[1] ** 2 + u[2] ** 2)
+        assert obs[Obs.RATE_ALPHA_REL] * Obs.RATE_SCALE == pytest.approx(rate_x, abs=1e-4)
+        rot = scratch.xmat[shell].reshape(3, 3)
+        assert info["yaw_rate"] == pytest.approx((rot @ info["qvel"][3:6])[2], abs=1e-12)
+        np.testing.assert_allclose(obs[Obs.VELOCITY], info["qvel"][:2], atol=1e-6)
+
+
 # -- straight-line driving against SphereRoll-v1 -------------------------------------------------
 @pytest.mark.parametrize("axis", [0, 1])
 @pytest.mark.parametrize("kind", ["constant", "sinusoidal"])

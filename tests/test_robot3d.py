@@ -261,7 +261,9 @@ def test_turning_with_tilted_pendulum_is_mirror_symmetric():
     assert speed_neg == pytest.approx(speed_pos, rel=1e-9)
     assert abs(turned_zero) < 1e-9
     assert max(slip_pos, slip_neg) < 1e-5
-    # eq. (39) and the radius are both positive for a positive tilt (same sense of turn)
+    # the robot turns toward the side the pendulum leans to (a_y > 0: centre of mass toward -x,
+    # the left of a robot rolling along +y, so a counter-clockwise turn, radius > 0), the sense
+    # eq. (39) gives a positive tilt
     assert np.sign(r_pos) == np.sign(sphere_env.radius_of_curvature(speed_pos / 0.2, side_pos))
 
 

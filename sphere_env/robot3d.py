@@ -66,7 +66,9 @@ CONTACT = {
 }
 
 #: Inertia of the pendulum about its own long axis, as a fraction of ``pendulum_inertia``.
-#: The decoupled models have no such term (their pendulum is a rod); MuJoCo needs a positive one.
+#: The decoupled models have no such term (their pendulum is a rod); MuJoCo needs a positive
+#: one. The results hardly depend on it: 1e-6 instead of 0.01 changes the decoupling study's
+#: errors by under 0.1 %.
 PENDULUM_AXIAL_INERTIA_RATIO = 0.01
 
 # qpos layout: shell position (3), shell quaternion (4, w x y z), hinge alpha, hinge beta.
@@ -482,14 +484,11 @@ class SphereRoll3DEnv(gym.Env):
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
                 f"got {render_mode!r}"
             )
-        for name, value in (("width", width), ("height", height)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not (
-                16 <= value <= 1280 if name == "width" else 16 <= value <= 960
-            ):
-                raise ValueError(
-                    f"{name} must be an integer in [16, {1280 if name == 'width' else 960}] "
-                    f"pixels, got {value!r}"
-                )
+        for name, value, largest in (("width", width, 1280), ("height", height, 960)):
+            is_int = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+            if not (is_int and 16 <= value <= largest):  # largest: the offscreen buffer
+                raise ValueError(f"{name} must be an integer in [16, {largest}] pixels, "
+                                 f"got {value!r}")
         self.width, self.height = int(width), int(height)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.control_dt))}

@@ -415,10 +415,10 @@ class SphereRoll3DEnv(gym.Env):
     ``beta = phi + a_y`` and their rates, so that v1's observation of ``q`` is this one),
     ``position``, ``reference``, ``tracking_error``, ``torque``, ``nonfinite``; and the 3D
     extras ``heading`` (rad, the axle's direction on the ground measured from the x axis; 0 at
-    reset), ``axle_tilt`` (rad, the axle's angle above the horizontal), ``slip_speed`` (m/s,
-    the horizontal velocity of the shell's material point at the contact point; MuJoCo's
-    contact is soft, the shell sinks about 5e-7 m into the floor at the defaults and the
-    contact point is halfway into that depth),
+    reset; ill-defined while the axle stands vertical), ``axle_tilt`` (rad, the axle's angle
+    above the horizontal), ``slip_speed`` (m/s, the horizontal velocity of the shell's
+    material point at the contact point; MuJoCo's contact is soft, the shell sinks about
+    5e-7 m into the floor at the defaults and the contact point is halfway into that depth),
     ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical),
     ``pendulum_tilt`` (rad, the pendulum's angles ``(a_x, a_y)`` from the vertical as above but
     in the heading frame, whose x axis is the axle's ground projection), ``qpos`` and

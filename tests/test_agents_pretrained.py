@@ -86,9 +86,9 @@ SHIPPED = available()
 def test_shipped_agents_load_small_and_documented(key):
     algo, env_id, dt = key
     policy = agents.load_pretrained(algo, env_id, dt)
-    stem = PRETRAINED_DIR / f"{algo}_{env_id}_dt{dt:g}"
-    assert stem.with_suffix(".pt").stat().st_size <= 2 * 2**20
-    meta = json.loads(stem.with_suffix(".json").read_text())
+    stem = f"{algo}_{env_id}_dt{dt:g}"
+    assert (PRETRAINED_DIR / f"{stem}.pt").stat().st_size <= 2 * 2**20
+    meta = json.loads((PRETRAINED_DIR / f"{stem}.json").read_text())
     training = meta["training"]
     for field in ("command", "seed", "timesteps", "wall_time_s"):
         assert training[field] is not None, field

@@ -190,7 +190,10 @@ def case_metrics(case: Case, rec: dict) -> dict:
         row["final_error_m"] = float(rec["tracking_error"][-1])
     else:
         late = t >= 10.0
-        row["rms_late_m"] = float(np.sqrt(np.mean(rec["tracking_error"][late] ** 2)))
+        # "not reached" for runs shorter than 10 s, rather than numpy's mean-of-nothing warning
+        row["rms_late_m"] = (
+            float(np.sqrt(np.mean(rec["tracking_error"][late] ** 2))) if late.any() else math.nan
+        )
         row["final_error_m"] = float(rec["tracking_error"][-1])
     row.update(summary)
     return row

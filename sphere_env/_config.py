@@ -76,3 +76,32 @@ def initial_state(value) -> np.ndarray:
             f"dphi, dbeta), got shape {arr.shape}"
         )
     return arr.copy()
+
+
+def configure(env, *, task, control_dt, physics_dt, episode_time, params, error_weight,
+              effort_weight, disturbance_torque, observation_noise) -> None:
+    """Check the arguments every SphereRoll env shares and set them as ``env``'s attributes.
+
+    Sets ``task``, ``params``, ``control_dt``, ``physics_dt``, ``substeps``, ``episode_time``,
+    ``max_steps``, ``weights`` (error, effort), ``disturbance_torque`` and
+    ``observation_noise``; raises ``ValueError`` before setting anything if one is bad.
+    """
+    from .params import as_params
+    from .trajectories import as_trajectory
+
+    task = as_trajectory(task)
+    params = as_params(params)
+    control_dt = positive_time(control_dt, "control_dt")
+    physics_dt = positive_time(physics_dt, "physics_dt")
+    n_sub = substeps(control_dt, physics_dt)
+    episode_time, max_steps = episode_steps(episode_time, task, control_dt)
+    weights = np.array(
+        [nonnegative(error_weight, "error_weight"), nonnegative(effort_weight, "effort_weight")]
+    )
+    disturbance_torque = torque_pair(disturbance_torque, "disturbance_torque")
+    observation_noise = nonnegative(observation_noise, "observation_noise")
+    env.task, env.params = task, params
+    env.control_dt, env.physics_dt, env.substeps = control_dt, physics_dt, n_sub
+    env.episode_time, env.max_steps = episode_time, max_steps
+    env.weights = weights
+    env.disturbance_torque, env.observation_noise = disturbance_torque, observation_noise

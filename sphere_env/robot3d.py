@@ -50,7 +50,7 @@ from . import _config, _kernels  # noqa: E402
 from .dynamics import model_constants  # noqa: E402
 from .params import SphereParams, as_params  # noqa: E402
 from .sphere_roll import episode_setup  # noqa: E402
-from .trajectories import Trajectory, as_trajectory, evaluate  # noqa: E402
+from .trajectories import Trajectory, evaluate  # noqa: E402
 
 __all__ = ["SphereRoll3DEnv", "build_mjcf", "build_model", "state_to_mujoco", "CONTACT"]
 
@@ -462,23 +462,13 @@ class SphereRoll3DEnv(gym.Env):
         width: int = 480,
         height: int = 360,
     ):
-        self.task = as_trajectory(task)
         self.model = "rolling"
-        self.params = as_params(params)
-        self.control_dt = _config.positive_time(control_dt, "control_dt")
-        self.physics_dt = _config.positive_time(physics_dt, "physics_dt")
-        self.substeps = _config.substeps(self.control_dt, self.physics_dt)
-        self.episode_time, self.max_steps = _config.episode_steps(
-            episode_time, self.task, self.control_dt
+        _config.configure(
+            self, task=task, control_dt=control_dt, physics_dt=physics_dt,
+            episode_time=episode_time, params=params, error_weight=error_weight,
+            effort_weight=effort_weight, disturbance_torque=disturbance_torque,
+            observation_noise=observation_noise,
         )
-        self.weights = np.array(
-            [
-                _config.nonnegative(error_weight, "error_weight"),
-                _config.nonnegative(effort_weight, "effort_weight"),
-            ]
-        )
-        self.disturbance_torque = _config.torque_pair(disturbance_torque, "disturbance_torque")
-        self.observation_noise = _config.nonnegative(observation_noise, "observation_noise")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "

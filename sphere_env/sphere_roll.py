@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from . import _config, _kernels
 from .dynamics import K_GX, K_GY, K_R, check_model, model_constants
-from .params import SphereParams, as_params
+from .params import SphereParams
 from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
 
 __all__ = ["SphereRollEnv", "Obs", "episode_setup"]
@@ -191,23 +191,13 @@ class SphereRollEnv(gym.Env):
         disturbance_torque=(0.0, 0.0),
         observation_noise: float = 0.0,
     ):
-        self.task = as_trajectory(task)
         self.model = check_model(model)
-        self.params = as_params(params)
-        self.control_dt = _config.positive_time(control_dt, "control_dt")
-        self.physics_dt = _config.positive_time(physics_dt, "physics_dt")
-        self.substeps = _config.substeps(self.control_dt, self.physics_dt)
-        self.episode_time, self.max_steps = _config.episode_steps(
-            episode_time, self.task, self.control_dt
+        _config.configure(
+            self, task=task, control_dt=control_dt, physics_dt=physics_dt,
+            episode_time=episode_time, params=params, error_weight=error_weight,
+            effort_weight=effort_weight, disturbance_torque=disturbance_torque,
+            observation_noise=observation_noise,
         )
-        self.weights = np.array(
-            [
-                _config.nonnegative(error_weight, "error_weight"),
-                _config.nonnegative(effort_weight, "effort_weight"),
-            ]
-        )
-        self.disturbance_torque = _config.torque_pair(disturbance_torque, "disturbance_torque")
-        self.observation_noise = _config.nonnegative(observation_noise, "observation_noise")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "

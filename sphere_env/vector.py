@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _config, _kernels
 from .dynamics import check_model, model_constants
-from .params import SphereParams, as_params
+from .params import SphereParams
 from .sphere_roll import episode_setup
 from .trajectories import as_trajectory, evaluate
 
@@ -62,23 +62,13 @@ class SphereRollVectorEnv(VectorEnv):
                 "render_mode must be None for the vector env; render a single SphereRollEnv"
             )
         self.num_envs = int(num_envs)
-        self.task = as_trajectory(task)
         self.model = check_model(model)
-        self.params = as_params(params)
-        self.control_dt = _config.positive_time(control_dt, "control_dt")
-        self.physics_dt = _config.positive_time(physics_dt, "physics_dt")
-        self.substeps = _config.substeps(self.control_dt, self.physics_dt)
-        self.episode_time, self.max_steps = _config.episode_steps(
-            episode_time, self.task, self.control_dt
+        _config.configure(
+            self, task=task, control_dt=control_dt, physics_dt=physics_dt,
+            episode_time=episode_time, params=params, error_weight=error_weight,
+            effort_weight=effort_weight, disturbance_torque=disturbance_torque,
+            observation_noise=observation_noise,
         )
-        self.weights = np.array(
-            [
-                _config.nonnegative(error_weight, "error_weight"),
-                _config.nonnegative(effort_weight, "effort_weight"),
-            ]
-        )
-        self.disturbance_torque = _config.torque_pair(disturbance_torque, "disturbance_torque")
-        self.observation_noise = _config.nonnegative(observation_noise, "observation_noise")
         self.render_mode = None
         self._k = model_constants(self.params, self.model)
         parallel = self.num_envs >= PARALLEL_THRESHOLD if parallel is None else parallel

@@ -105,3 +105,14 @@ def configure(env, *, task, control_dt, physics_dt, episode_time, params, error_
     env.episode_time, env.max_steps = episode_time, max_steps
     env.weights = weights
     env.disturbance_torque, env.observation_noise = disturbance_torque, observation_noise
+
+
+def reset_options(options) -> dict:
+    """Check ``reset``'s options: only ``"trajectory"`` and ``"initial_state"`` are known."""
+    options = {} if options is None else dict(options)
+    unknown = set(options) - {"trajectory", "initial_state"}
+    if unknown:
+        raise ValueError(
+            f"options may hold 'trajectory' and 'initial_state', got {sorted(unknown)}"
+        )
+    return options

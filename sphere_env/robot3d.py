@@ -50,7 +50,7 @@ from . import _config, _kernels  # noqa: E402
 from .dynamics import model_constants  # noqa: E402
 from .params import SphereParams, as_params  # noqa: E402
 from .sphere_roll import episode_setup  # noqa: E402
-from .trajectories import Trajectory, evaluate  # noqa: E402
+from .trajectories import evaluate  # noqa: E402
 
 __all__ = ["SphereRoll3DEnv", "build_mjcf", "build_model", "state_to_mujoco", "CONTACT"]
 
@@ -505,7 +505,6 @@ class SphereRoll3DEnv(gym.Env):
         self._finite = True
         self._steps = 0
         self.trajectory = None
-        self._path_params = None
         self._renderer = None
 
     # -- model set-up ---------------------------------------------------------------------------
@@ -524,12 +523,7 @@ class SphereRoll3DEnv(gym.Env):
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = {} if options is None else dict(options)
-        unknown = set(options) - {"trajectory", "initial_state"}
-        if unknown:
-            raise ValueError(
-                f"options may hold 'trajectory' and 'initial_state', got {sorted(unknown)}"
-            )
+        options = _config.reset_options(options)
         traj, state, _path, _custom = episode_setup(
             self.task, options.get("trajectory"), options.get("initial_state"),
             self.np_random, self._k,
@@ -537,7 +531,6 @@ class SphereRoll3DEnv(gym.Env):
         qpos, qvel = state_to_mujoco(state, self.params, self.contact_height)
         # Everything validated: only now change the env.
         self.trajectory = traj
-        self._path_params = traj.path_params.copy() if isinstance(traj, Trajectory) else None
         model, data = self.mj_model, self.mj_data
         mujoco.mj_resetData(model, data)
         data.qpos[:] = qpos
@@ -546,7 +539,7 @@ class SphereRoll3DEnv(gym.Env):
         self._torque[:] = 0.0
         self._steps = 0
         self._finite = True
-        self._reference(0.0)
+        self._ref[:] = evaluate(traj, 0.0)
         _observe3d(data.qpos, data.qvel, self._ref, self.params.radius, self._obs, self._aux)
         return self._observation(), self._info()
 
@@ -562,8 +555,7 @@ class SphereRoll3DEnv(gym.Env):
         ax = min(max(ax, -1.0), 1.0)
         ay = min(max(ay, -1.0), 1.0)
         t_next = (self._steps + 1) * self.control_dt
-        if self._path_params is None:
-            ref = evaluate(self.trajectory, t_next)  # may raise: nothing changed yet
+        ref = evaluate(self.trajectory, t_next)  # may raise: nothing changed yet
         max_torque = self.params.max_torque
         self._torque[0] = ax * max_torque
         self._torque[1] = ay * max_torque
@@ -583,10 +575,7 @@ class SphereRoll3DEnv(gym.Env):
             mujoco.mj_forward(model, data)
         self._finite = finite
         self._steps += 1
-        if self._path_params is None:
-            self._ref[:] = ref
-        else:
-            self._reference(t_next)
+        self._ref[:] = ref
         _observe3d(data.qpos, data.qvel, self._ref, self.params.radius, self._obs, self._aux)
         reward = -self.control_dt * (
             self.weights[0] * self._aux[AUX_ERR] + self.weights[1] * (ax * ax + ay * ay)
@@ -598,22 +587,6 @@ class SphereRoll3DEnv(gym.Env):
     def _warning_count(self) -> int:
         warning = self.mj_data.warning
         return sum(warning[i].number for i in self._bad_warnings)
-
-    def _reference(self, t: float) -> None:
-        pp = self._path_params
-        if pp is None:
-            self._ref[:] = evaluate(self.trajectory, t)
-            return
-        p0x, p0y, vx, vy, r, w, ph = pp
-        ang = w * t + ph
-        c, s = math.cos(ang), math.sin(ang)
-        ref = self._ref
-        ref[0] = p0x + vx * t + r * c
-        ref[1] = p0y + vy * t + r * s
-        ref[2] = vx - r * w * s
-        ref[3] = vy + r * w * c
-        ref[4] = -r * w * w * c
-        ref[5] = -r * w * w * s
 
     def _observation(self) -> np.ndarray:
         obs = self._obs

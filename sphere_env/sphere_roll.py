@@ -232,12 +232,7 @@ class SphereRollEnv(gym.Env):
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = {} if options is None else dict(options)
-        unknown = set(options) - {"trajectory", "initial_state"}
-        if unknown:
-            raise ValueError(
-                f"options may hold 'trajectory' and 'initial_state', got {sorted(unknown)}"
-            )
+        options = _config.reset_options(options)
         traj, state, path_params, custom = episode_setup(
             self.task, options.get("trajectory"), options.get("initial_state"),
             self.np_random, self._k,

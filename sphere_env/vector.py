@@ -150,12 +150,7 @@ class SphereRollVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {seed!r}")
-        options = {} if options is None else dict(options)
-        unknown = set(options) - {"trajectory", "initial_state"}
-        if unknown:
-            raise ValueError(
-                f"options may hold 'trajectory' and 'initial_state', got {sorted(unknown)}"
-            )
+        options = _config.reset_options(options)
         initial = options.get("initial_state")
         if initial is not None:
             initial = np.asarray(initial, dtype=np.float64)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import json
 import math
 import re
@@ -137,6 +138,8 @@ def check_args(args: Args) -> None:
             raise ValueError(f"{name} must be >= 0, got {getattr(args, name)!r}")
     if args.eval_episodes < 1:
         raise ValueError(f"eval_episodes must be >= 1, got {args.eval_episodes!r}")
+    if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
+        raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
 
 
 # -- hyperparameters ------------------------------------------------------------------------

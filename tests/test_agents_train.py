@@ -111,6 +111,12 @@ def test_bad_arguments_raise_value_error(argv, match):
         tr.train(tr.parse_args(argv))
 
 
+def test_tensorboard_flag_needs_the_package(tmp_path, monkeypatch):
+    monkeypatch.setattr(tr.importlib.util, "find_spec", lambda name: None)
+    with pytest.raises(ValueError, match="tensorboard"):
+        tr.check_args(_args(tmp_path, "ppo", tensorboard=True))
+
+
 def test_command_line_round_trip(tmp_path):
     args = _args(tmp_path, "ppo")
     again = tr.parse_args(shlex.split(tr.command_line(args))[3:])

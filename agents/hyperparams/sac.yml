@@ -3,7 +3,7 @@
 # gamma_horizon, "lin_<x>" learning rates, activation_fn names).
 SphereRoll-v1: &sphere
   n_envs: 6
-  n_timesteps: 1.5e+5
+  n_timesteps: 4.0e+5
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
   reward_scale: 10.0
@@ -13,7 +13,7 @@ SphereRoll-v1: &sphere
   batch_size: 256
   learning_starts: 3000
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 3
   tau: 0.01
   ent_coef: auto
   target_entropy: -2.0

@@ -272,10 +272,13 @@ def test_predict_rejects_a_wrong_shape():
 
 def test_policies_work_with_sb3_evaluate_policy():
     evaluation = pytest.importorskip("stable_baselines3.common.evaluation")
+    from stable_baselines3.common.monitor import Monitor
+
     for ctl, env_id in ((LQR(0.02), "SphereRoll-v1"), (FuzzyPD(), "SphereRoll-v0")):
         kwargs = dict(task=Step((0.2, 0.1)), control_dt=0.02, episode_time=2.0)
         rewards, lengths = evaluation.evaluate_policy(
-            ctl, gym.make(env_id, **kwargs), n_eval_episodes=2, return_episode_rewards=True
+            ctl, Monitor(gym.make(env_id, **kwargs)), n_eval_episodes=2,
+            return_episode_rewards=True,
         )
         mine = rollout(gym.make(env_id, **kwargs), ctl, seed=0)
         assert lengths == [100, 100]

@@ -374,45 +374,63 @@ def _json_default(value):
     raise TypeError(f"not JSON serializable: {type(value)!r}")
 
 
+POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C4", "C5"), strict=True))
+
+
 def plot_all(out: Path, cfg: Config, summary, traces) -> None:
+    """``paths.png``, ``step_responses.png`` and ``errors.png`` in ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    # 1. Paths on the paper circle, one panel per (env, dt) with RL agents.
-    panels = sorted({(e, dt) for (e, dt, _) in traces if dt >= 0.01})
-    if not panels:
-        panels = sorted({(e, dt) for (e, dt, _) in traces})
+    legend = [Line2D([], [], color="k", ls="--", label="reference")] + [
+        Line2D([], [], color=POLICY_COLORS[p], label=p) for p in cfg.policies
+    ]
+
+    # 1. Paths on the paper circle: the whole lap (top) and the start from rest (bottom).
+    panels = sorted({(e, dt) for (e, dt, _) in traces if dt >= 0.01}) or sorted(
+        {(e, dt) for (e, dt, _) in traces}
+    )
     if panels:
-        fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.4), squeeze=False)
-        for ax, (env_id, dt) in zip(axes[0], panels, strict=True):
-            first = True
-            for (e, d, name), rec in traces.items():
-                if (e, d) != (env_id, dt):
-                    continue
-                if first:
-                    ax.plot(*rec["reference"].T, "k--", lw=1.2, label="reference")
-                    first = False
-                if np.max(np.abs(rec["position"])) < 3:
-                    ax.plot(*rec["position"].T, lw=1, label=name)
-            ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=9)
-            ax.set_aspect("equal")
-            ax.set_xlim(-1.4, 1.4)
-            ax.set_ylim(-1.4, 1.4)
-            ax.set_xlabel("x (m)")
-        axes[0][0].set_ylabel("y (m)")
-        axes[0][-1].legend(fontsize=7, loc="center")
-        fig.suptitle("Paper circle from rest (diverging runs not drawn)", fontsize=10)
-        fig.tight_layout()
+        fig, axes = plt.subplots(2, len(panels), figsize=(3.3 * len(panels), 6.6),
+                                 squeeze=False)
+        for col, (env_id, dt) in enumerate(panels):
+            for row, (xlim, ylim) in enumerate((((-1.4, 1.4), (-1.4, 1.4)),
+                                                ((0.8, 1.15), (-0.1, 0.45)))):
+                ax = axes[row][col]
+                drawn = False
+                for (e, d, name), rec in traces.items():
+                    if (e, d) != (env_id, dt):
+                        continue
+                    if not drawn:
+                        ax.plot(*rec["reference"].T, "k--", lw=1.0)
+                        drawn = True
+                    if np.max(np.abs(rec["position"])) < 3:
+                        ax.plot(*rec["position"].T, lw=1, color=POLICY_COLORS[name])
+                ax.set_xlim(*xlim)
+                ax.set_ylim(*ylim)
+                ax.set_aspect("equal")
+                ax.tick_params(labelsize=7)
+                if row == 0:
+                    ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
+                else:
+                    ax.set_xlabel("x (m)", fontsize=8)
+            axes[0][0].set_ylabel("y (m), whole lap", fontsize=8)
+            axes[1][0].set_ylabel("y (m), first seconds", fontsize=8)
+        fig.legend(handles=legend, loc="upper center", ncol=len(legend), fontsize=8)
+        fig.suptitle("Paper circle from rest (r 1 m, 20 s); runs that diverge are not drawn",
+                     fontsize=9, y=0.93)
+        fig.tight_layout(rect=(0, 0, 1, 0.9))
         fig.savefig(out / "paths.png", dpi=90)
         plt.close(fig)
 
-    # 2. Step responses: 0.2 m (1 rad) step, per env at the first RL period.
+    # 2. Step responses: 0.2 m (1 rad) step, per env with a native vector env.
     envs = [e for e in cfg.envs if e in registry and has_vector(e)]
     dts = [dt for dt in cfg.control_dts if dt >= 0.01] or list(cfg.control_dts)
     if envs and dts:
-        fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.6), squeeze=False)
+        fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.8), squeeze=False)
         for ax, env_id in zip(axes[0], envs, strict=True):
             env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
             for name in cfg.policies:
@@ -422,37 +440,45 @@ def plot_all(out: Path, cfg: Config, summary, traces) -> None:
                 rec = rollout(env, policy, seed=0)
                 x = rec["position"][:, 0]
                 if np.max(np.abs(x)) < 1:
-                    ax.plot(rec["time"], x / 0.2, lw=1, label=name)
+                    ax.plot(rec["time"], x / 0.2, lw=1, color=POLICY_COLORS[name])
             ax.axhline(1.0, color="k", ls="--", lw=0.8)
             ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
             ax.set_xlabel("t (s)")
             ax.set_ylim(-0.2, 1.5)
         axes[0][0].set_ylabel("distance / 0.2 m")
-        axes[0][-1].legend(fontsize=7)
-        fig.tight_layout()
+        fig.legend(handles=legend[1:], loc="upper center", ncol=len(legend), fontsize=8)
+        fig.tight_layout(rect=(0, 0, 1, 0.9))
         fig.savefig(out / "step_responses.png", dpi=90)
         plt.close(fig)
 
-    # 3. Bar chart: mean RMS per condition (paper circle), policies side by side, log scale.
+    # 3. Bar chart: mean RMS on the paper circle per condition, one row per env.
     conds = [s for s in summary if s["task"] == "paper_circle"]
-    if conds:
-        labels = sorted({(s["env"], s["control_dt"], s["condition"]) for s in conds},
-                        key=lambda k: (k[0], k[1], k[2] != "nominal", k[2]))
+    bar_envs = [e for e in cfg.envs if any(s["env"] == e for s in conds)]
+    if conds and bar_envs:
         names = [p for p in cfg.policies if any(s["policy"] == p for s in conds)]
         value = {(s["env"], s["control_dt"], s["condition"], s["policy"]): s["rms_error_mean"]
                  for s in conds}
-        fig, ax = plt.subplots(figsize=(max(6, 0.55 * len(labels) * len(names) / 2.5), 4.2))
+        groups = {e: sorted({(s["control_dt"], s["condition"]) for s in conds if s["env"] == e},
+                            key=lambda k: (k[0], k[1] != "nominal", k[1])) for e in bar_envs}
+        widest = max(len(g) for g in groups.values())
+        fig, axes = plt.subplots(len(bar_envs), 1, figsize=(max(7, 0.75 * widest + 2),
+                                                             2.6 * len(bar_envs)), squeeze=False)
         width = 0.8 / len(names)
-        for k, name in enumerate(names):
-            vals = [1000 * min(value.get((*lab, name), np.nan), 10.0) for lab in labels]
-            ax.bar(np.arange(len(labels)) + k * width, vals, width, label=name)
-        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
-        ax.set_xticklabels([f"{e.replace('SphereRoll', '')} {dt:g}s\n{c}" for e, dt, c in labels],
-                           fontsize=6, rotation=60, ha="right")
-        ax.set_yscale("log")
-        ax.set_ylabel("RMS error, mm (capped at 10 m)")
-        ax.set_title("Paper circle: RMS tracking error per condition")
-        ax.legend(fontsize=7, ncol=len(names))
+        for ax, env_id in zip(axes[:, 0], bar_envs, strict=True):
+            labels = groups[env_id]
+            for k, name in enumerate(names):
+                vals = [1000 * min(value.get((env_id, dt, c, name), np.nan), 10.0)
+                        for dt, c in labels]
+                ax.bar(np.arange(len(labels)) + k * width, vals, width,
+                       color=POLICY_COLORS[name], label=name)
+            ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
+            ax.set_xticklabels([f"{dt:g} s\n{c}" for dt, c in labels], fontsize=7)
+            ax.set_yscale("log")
+            ax.set_ylabel("RMS, mm", fontsize=8)
+            ax.set_title(env_id, fontsize=9)
+        axes[0][0].legend(fontsize=7, ncol=len(names))
+        fig.suptitle("Paper circle: RMS tracking error per condition (log scale, capped at 10 m)",
+                     fontsize=9)
         fig.tight_layout()
         fig.savefig(out / "errors.png", dpi=90)
         plt.close(fig)

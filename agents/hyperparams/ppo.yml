@@ -7,7 +7,7 @@
 #   policy_kwargs.activation_fn: "tanh", "relu" or "elu".
 SphereRoll-v1: &sphere
   n_envs: 64
-  n_timesteps: 6.0e+6
+  n_timesteps: 1.0e+7
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
   gamma_horizon: 4.0

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 import yaml
 from stable_baselines3 import PPO, SAC
@@ -58,7 +59,8 @@ ALGOS = {"ppo": PPO, "sac": SAC}
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
 # Keys of the YAML files that agents.train uses itself rather than passing to the algorithm.
-OWN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "gamma_horizon", "reward_scale")
+OWN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "gamma_horizon", "reward_scale",
+            "squared_error_weight")
 
 
 @dataclass
@@ -206,25 +208,38 @@ def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, di
 
 # -- environments ---------------------------------------------------------------------------
 class VecRewardScale(VecEnvWrapper):
-    """Multiply rewards by a constant (SAC's entropy bonus competes with the reward scale)."""
+    """Reward shaping for training: ``scale * (r - control_dt * w * e^2)``.
 
-    def __init__(self, venv: VecEnv, scale: float):
+    ``scale`` multiplies the env's reward (SAC's entropy bonus competes with the reward scale);
+    ``squared_error_weight`` ``w`` (1/m) adds a penalty on the squared tracking error ``e``
+    (``info["tracking_error"]``), which weighs large errors (the start from rest) more, as the
+    RMS error does. Both default to no change.
+    """
+
+    def __init__(self, venv: VecEnv, scale: float = 1.0, squared_error_weight: float = 0.0,
+                 control_dt: float = 0.0):
         super().__init__(venv)
         self.scale = float(scale)
+        self.squared_error_weight = float(squared_error_weight)
+        self.control_dt = float(control_dt)
 
     def reset(self):
         return self.venv.reset()
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
-        return obs, rewards * self.scale, dones, infos
+        if self.squared_error_weight:
+            err = np.array([info.get("tracking_error", 0.0) for info in infos])
+            rewards = rewards - self.control_dt * self.squared_error_weight * err**2
+        return obs, (rewards * self.scale).astype(np.float32), dones, infos
 
 
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
     env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt)
     # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
     # syncs VecNormalize statistics through them).
-    env = VecRewardScale(env, own.get("reward_scale", 1.0))
+    env = VecRewardScale(env, own.get("reward_scale", 1.0),
+                         own.get("squared_error_weight", 0.0), args.control_dt)
     normalize = own.get("normalize")
     if normalize:
         norm = dict(normalize) if isinstance(normalize, dict) else {}

@@ -121,3 +121,21 @@ def test_command_line_round_trip(tmp_path):
     args = _args(tmp_path, "ppo")
     again = tr.parse_args(shlex.split(tr.command_line(args))[3:])
     assert again == args
+
+
+def test_reward_shaping_adds_squared_error_and_scales():
+    from agents.envs import make_sb3_env
+
+    plain = make_sb3_env("SphereRoll-v1", "step", 2, monitor=False, control_dt=0.1)
+    shaped = tr.VecRewardScale(
+        make_sb3_env("SphereRoll-v1", "step", 2, monitor=False, control_dt=0.1),
+        scale=3.0, squared_error_weight=50.0, control_dt=0.1)
+    for env in (plain, shaped):
+        env.seed(0)
+        env.reset()
+    act = np.full((2, 2), 0.3, np.float32)
+    _, r0, _, infos = plain.step(act)
+    _, r1, _, _ = shaped.step(act)
+    err = np.array([i["tracking_error"] for i in infos])
+    assert np.all(err > 0.05)
+    np.testing.assert_allclose(r1, 3.0 * (r0 - 0.1 * 50.0 * err**2), rtol=1e-5)

@@ -5,6 +5,8 @@
 #   is given, so the discounting means the same time span at every control period.
 #   learning_rate: a number or "lin_<x>" (linear decay from x to 0).
 #   policy_kwargs.activation_fn: "tanh", "relu" or "elu".
+#   reward_scale: multiplies the reward; squared_error_weight (1/m): adds
+#   -control_dt * w * error^2 to it (training only; both default to no change).
 SphereRoll-v1: &sphere
   n_envs: 64
   n_timesteps: 1.0e+7

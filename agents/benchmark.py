@@ -3,7 +3,11 @@
 Policies: the paper's computed-torque PD (``CT-paper``, Kp = Kv = 1), a tuned computed-torque
 PD (``CT-tuned``, Kp = 9, Kv = 6: critically damped at 3 rad/s, picked from a small grid on
 SphereRoll-v0's circle and step at 0.001, 0.1 and 0.15 s), the fuzzy PD (``FuzzyPD``), the
-discrete LQR (``LQR``) and the shipped PPO and SAC agents (``agents.load_pretrained``). Model-based
+discrete LQR with the baselines' default weights (``LQR``), a tuned LQR (``LQR-tuned``: state
+weights (300, 0, 5, 0.1) on v1 and the 3D robot, (100, 0, 3, 0.1) on v0, torque weight 1,
+picked from a grid of about 40 weight sets on the paper circle at 0.1 and 0.15 s) and the
+shipped PPO and SAC agents (``agents.load_pretrained``). Both tuned controllers were tuned on
+the paper circle itself; the RL agents were not (they train on random tasks). Model-based
 controllers use the model of the env they run on (``"paper"`` for v0, ``"rolling"`` for v1 and
 for the 3D robot) with the nominal parameters; the RL agents for SphereRoll3D-v0 are the v1 ones
 (the sim-to-sim gap). RL agents exist only at 0.1 and 0.15 s.
@@ -47,7 +51,7 @@ from sphere_env.trajectories import Circle, Step
 
 from .pretrained import available, load_pretrained
 
-CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR")
+CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned")
 LEARNED = ("PPO", "SAC")
 POLICIES = CLASSICAL + LEARNED
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
@@ -61,6 +65,11 @@ CONDITIONS = {
 }
 #: Tuned computed-torque gains (see the module docstring).
 CT_TUNED = {"kp": 9.0, "kv": 6.0}
+#: Tuned LQR weights per controller model (see the module docstring).
+LQR_TUNED = {
+    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
+    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
+}
 #: A run counts as failed when its error ever exceeds this (m).
 FAIL_ERROR = 1.0
 
@@ -126,6 +135,8 @@ def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
         return FuzzyPD(model=model)
     if name == "LQR":
         return LQR(control_dt, model=model)
+    if name == "LQR-tuned":
+        return LQR(control_dt, model=model, **LQR_TUNED[model])
     if name in LEARNED:
         agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
         key = (name.lower(), agent_env)
@@ -356,6 +367,7 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) ->
         "config": dataclasses.asdict(cfg),
         "conditions": CONDITIONS,
         "ct_tuned": CT_TUNED,
+        "lqr_tuned": LQR_TUNED,
         "pretrained": agents_info,
         "wall_time_s": round(wall, 1),
         "best_on_paper_circle": best_by_family(summary),
@@ -374,7 +386,7 @@ def _json_default(value):
     raise TypeError(f"not JSON serializable: {type(value)!r}")
 
 
-POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C4", "C5"), strict=True))
+POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C4", "C5"), strict=True))
 
 
 def plot_all(out: Path, cfg: Config, summary, traces) -> None:

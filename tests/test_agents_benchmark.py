@@ -37,7 +37,7 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
         assert (tmp_path / name).stat().st_size > 0, name
     rows = list(csv.DictReader(open(tmp_path / "results.csv")))
     policies = {r["policy"] for r in rows}
-    assert policies == {"CT-paper", "CT-tuned", "FuzzyPD", "LQR", "PPO"}  # no SAC agent there
+    assert policies == {"CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "PPO"}  # no SAC
     doc = json.loads((tmp_path / "results.json").read_text())
     assert {r["condition"] for r in doc["rows"]} == {"nominal", "disturbance"}
     lqr = [r for r in doc["rows"] if r["policy"] == "LQR" and r["task"] == "paper_circle"
@@ -48,7 +48,10 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
     ct = [r for r in doc["rows"] if r["policy"] == "CT-paper" and r["condition"] == "nominal"]
     assert all(r["failed"] for r in ct)
     best = doc["best_on_paper_circle"][0]
-    assert best["best_classical"] == "LQR" and best["best_learned"] == "PPO"
+    assert best["best_classical"] == "LQR-tuned" and best["best_learned"] == "PPO"
+    tuned = next(r for r in doc["rows"] if r["policy"] == "LQR-tuned"
+                 and r["task"] == "paper_circle" and r["condition"] == "nominal")
+    assert tuned["rms_error"] < lqr[0]["rms_error"]
     step = next(r for r in doc["rows"] if r["task"] == "step" and r["policy"] == "LQR")
     assert 0 < step["rise_time"] < 5 and step["settling_time"] < 10
 

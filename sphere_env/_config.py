@@ -107,12 +107,10 @@ def configure(env, *, task, control_dt, physics_dt, episode_time, params, error_
     env.disturbance_torque, env.observation_noise = disturbance_torque, observation_noise
 
 
-def reset_options(options) -> dict:
-    """Check ``reset``'s options: only ``"trajectory"`` and ``"initial_state"`` are known."""
+def reset_options(options, known=("trajectory", "initial_state")) -> dict:
+    """Check ``reset``'s options: only the ``known`` keys are accepted."""
     options = {} if options is None else dict(options)
-    unknown = set(options) - {"trajectory", "initial_state"}
+    unknown = set(options) - set(known)
     if unknown:
-        raise ValueError(
-            f"options may hold 'trajectory' and 'initial_state', got {sorted(unknown)}"
-        )
+        raise ValueError(f"options may hold {list(known)}, got {sorted(unknown)}")
     return options

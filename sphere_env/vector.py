@@ -32,8 +32,9 @@ class SphereRollVectorEnv(VectorEnv):
 
     ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` (or ``seed[i]`` for a list), so each
     sub-env matches a single env reset with that seed, step for step, through autoresets.
-    ``reset(options=...)`` takes ``"trajectory"`` (for every sub-env) and ``"initial_state"``
-    (shape (8,) or (num_envs, 8)).
+    ``reset(options=...)`` takes ``"trajectory"`` (for every sub-env reset), ``"initial_state"``
+    (shape (8,) or (num_envs, 8)) and ``"reset_mask"`` (a boolean array: reset only those
+    sub-envs, Gymnasium's partial reset; the others keep their state and last observation).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -93,6 +94,7 @@ class SphereRollVectorEnv(VectorEnv):
         self._finite = np.ones(n, dtype=np.bool_)
         self._steps = np.zeros(n, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._last_obs = np.zeros((n, _kernels.OBS_DIM), dtype=np.float32)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self.trajectories: list = [None] * n
 
@@ -113,15 +115,17 @@ class SphereRollVectorEnv(VectorEnv):
             self._refs[i] = evaluate(traj, 0.0)
 
     def _observations(self, rows) -> np.ndarray:
-        obs = self._obs
+        """Fresh observations for ``rows``, the last ones returned for the others."""
+        fresh = self._obs[rows]
         if self.observation_noise > 0.0:
-            obs = obs.copy()
-            for i in np.flatnonzero(rows):  # each sub-env draws from its own generator
+            for j, i in enumerate(np.flatnonzero(rows)):  # each sub-env has its own generator
                 noise = self._rngs[i].standard_normal(_kernels.OBS_DIM)
-                obs[i] = np.clip(
-                    obs[i] + self.observation_noise * noise, -_kernels.OBS_HIGH, _kernels.OBS_HIGH
+                fresh[j] = np.clip(
+                    fresh[j] + self.observation_noise * noise, -_kernels.OBS_HIGH,
+                    _kernels.OBS_HIGH,
                 )
-        return obs.astype(np.float32)
+        self._last_obs[rows] = fresh
+        return self._last_obs.copy()
 
     def _infos(self) -> dict[str, Any]:
         n = self.num_envs
@@ -150,7 +154,14 @@ class SphereRollVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {seed!r}")
-        options = _config.reset_options(options)
+        options = _config.reset_options(options, ("trajectory", "initial_state", "reset_mask"))
+        mask = options.get("reset_mask")
+        if mask is None:
+            mask = np.ones(n, dtype=np.bool_)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_:
+                raise ValueError(f"reset_mask must be a boolean array of shape ({n},)")
         initial = options.get("initial_state")
         if initial is not None:
             initial = np.asarray(initial, dtype=np.float64)
@@ -164,17 +175,16 @@ class SphereRollVectorEnv(VectorEnv):
         trajectory = options.get("trajectory")
         if trajectory is not None:
             as_trajectory(trajectory)
-        for i in range(n):
+        for i in np.flatnonzero(mask):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
             self._reset_one(i, trajectory, None if initial is None else initial[i])
-        self._autoreset[:] = False
-        everyone = np.ones(n, dtype=np.bool_)
+        self._autoreset[mask] = False
         _kernels.observe(
-            self._state, everyone, self._k, self._paths, self._custom, self._refs,
+            self._state, mask, self._k, self._paths, self._custom, self._refs,
             self._t_next, self._obs, self._aux,
         )
-        return self._observations(everyone), self._infos()
+        return self._observations(mask), self._infos()
 
     def step(self, actions):
         n = self.num_envs

@@ -156,3 +156,19 @@ def test_render_human_mode_runs_headless():
         env.step(np.zeros(2))
     assert env.render() is None
     env.close()
+
+
+def test_partial_reset_with_mask_matches_single_env():
+    venv = SphereRollVectorEnv(num_envs=3, task="line", observation_noise=0.01)
+    obs0, _ = venv.reset(seed=20)
+    obs1, *_ = venv.step(np.full((3, 2), 0.4))
+    states = venv.states
+    mask = np.array([False, True, False])
+    obs2, info = venv.reset(seed=40, options={"reset_mask": mask})
+    np.testing.assert_array_equal(obs2[[0, 2]], obs1[[0, 2]])  # untouched envs: same obs
+    np.testing.assert_array_equal(venv.states[[0, 2]], states[[0, 2]])
+    single = SphereRollEnv(task="line", observation_noise=0.01)
+    np.testing.assert_array_equal(obs2[1], single.reset(seed=41)[0])  # seed + i, as ever
+    assert info["time"].tolist() == [0.01, 0.0, 0.01]
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.ones(2, dtype=bool)})

@@ -114,3 +114,19 @@ def reset_options(options, known=("trajectory", "initial_state")) -> dict:
     if unknown:
         raise ValueError(f"options may hold {list(known)}, got {sorted(unknown)}")
     return options
+
+
+def render_mode(value, allowed) -> str | None:
+    """Return ``value`` if it is ``None`` or one of ``allowed``, else raise ``ValueError``."""
+    if value is not None and value not in allowed:
+        raise ValueError(f"render_mode must be one of {list(allowed)} or None, got {value!r}")
+    return value
+
+
+def noisy_observation(obs: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
+    """``obs`` as float32, with Gaussian noise of ``std`` added and clipped to the bounds."""
+    if std > 0.0:
+        from ._kernels import OBS_HIGH
+
+        obs = np.clip(obs + std * rng.standard_normal(obs.shape), -OBS_HIGH, OBS_HIGH)
+    return obs.astype(np.float32)

@@ -469,11 +469,7 @@ class SphereRoll3DEnv(gym.Env):
             effort_weight=effort_weight, disturbance_torque=disturbance_torque,
             observation_noise=observation_noise,
         )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        render_mode = _config.render_mode(render_mode, self.metadata["render_modes"])
         for name, value, largest in (("width", width, 1280), ("height", height, 960)):
             is_int = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
             if not (is_int and 16 <= value <= largest):  # largest: the offscreen buffer
@@ -589,11 +585,7 @@ class SphereRoll3DEnv(gym.Env):
         return sum(warning[i].number for i in self._bad_warnings)
 
     def _observation(self) -> np.ndarray:
-        obs = self._obs
-        if self.observation_noise > 0.0:
-            noisy = obs + self.observation_noise * self.np_random.standard_normal(obs.shape)
-            return np.clip(noisy, -_kernels.OBS_HIGH, _kernels.OBS_HIGH).astype(np.float32)
-        return obs.astype(np.float32)
+        return _config.noisy_observation(self._obs, self.observation_noise, self.np_random)
 
     def _info(self) -> dict[str, Any]:
         aux = self._aux

@@ -198,11 +198,7 @@ class SphereRollEnv(gym.Env):
             effort_weight=effort_weight, disturbance_torque=disturbance_torque,
             observation_noise=observation_noise,
         )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        render_mode = _config.render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.control_dt))}
 
@@ -289,11 +285,7 @@ class SphereRollEnv(gym.Env):
         )
 
     def _observation(self) -> np.ndarray:
-        obs = self._obs[0]
-        if self.observation_noise > 0.0:
-            noisy = obs + self.observation_noise * self.np_random.standard_normal(obs.shape)
-            obs = np.clip(noisy, -_kernels.OBS_HIGH, _kernels.OBS_HIGH)
-        return obs.astype(np.float32)
+        return _config.noisy_observation(self._obs[0], self.observation_noise, self.np_random)
 
     def _info(self, finite) -> dict[str, Any]:
         state = self._state[0]

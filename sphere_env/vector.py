@@ -116,15 +116,13 @@ class SphereRollVectorEnv(VectorEnv):
 
     def _observations(self, rows) -> np.ndarray:
         """Fresh observations for ``rows``, the last ones returned for the others."""
-        fresh = self._obs[rows]
         if self.observation_noise > 0.0:
-            for j, i in enumerate(np.flatnonzero(rows)):  # each sub-env has its own generator
-                noise = self._rngs[i].standard_normal(_kernels.OBS_DIM)
-                fresh[j] = np.clip(
-                    fresh[j] + self.observation_noise * noise, -_kernels.OBS_HIGH,
-                    _kernels.OBS_HIGH,
+            for i in np.flatnonzero(rows):  # each sub-env draws from its own generator
+                self._last_obs[i] = _config.noisy_observation(
+                    self._obs[i], self.observation_noise, self._rngs[i]
                 )
-        self._last_obs[rows] = fresh
+        else:
+            self._last_obs[rows] = self._obs[rows]
         return self._last_obs.copy()
 
     def _infos(self) -> dict[str, Any]:

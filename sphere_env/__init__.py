@@ -11,10 +11,14 @@ from gymnasium.envs.registration import register, registry
 
 from . import trajectories
 from .analysis import radius_of_curvature
+from .config import EnvConfig
 from .params import SphereParams
-from .sphere_roll import Obs, SphereRollEnv
+from .sphere_roll import SphereRollEnv
+from .task import Obs
 
-__all__ = ["SphereParams", "SphereRollEnv", "Obs", "radius_of_curvature", "trajectories"]
+__all__ = [
+    "EnvConfig", "SphereParams", "SphereRollEnv", "Obs", "radius_of_curvature", "trajectories"
+]
 __version__ = "0.1.0"
 
 # v0 is not deprecated: it is the paper's printed model, kept on purpose next to the corrected

@@ -1,7 +1,16 @@
 """Compiled step and observation kernels shared by the single and the vector environment.
 
-All arrays are batched over environments (a single env is a batch of one), so both envs run
-exactly the same arithmetic. ``step_serial`` and ``step_parallel`` differ only in the loop.
+Every env keeps its whole episode state in two arrays batched over environments (a single
+env is a batch of one), so both envs run exactly the same arithmetic:
+
+- ``rows`` (float64, ``(n, WIDTH)``): the columns named below (state, path, reference, time,
+  observation, reward, position and error, torque);
+- ``flags`` (bool, ``(n, 3)``): ``ACTIVE`` (step this env), ``CUSTOM`` (its reference is
+  written by Python, not computed from a built-in path), ``FINITE`` (the last step stayed
+  finite);
+
+and the constants in ``consts`` (:func:`kernel_constants`). ``step_serial`` and
+``step_parallel`` differ only in the loop.
 """
 
 from __future__ import annotations
@@ -21,142 +30,154 @@ from .dynamics import (
     K_GX,
     K_GY,
     K_R,
+    N_CONSTANTS,
     PHI,
     THETA,
     integrate_row,
 )
+from .task import OBS_DIM, observe_and_reward
+from .trajectories import N_PATH_PARAMS
 
-# Observation layout (see SphereRollEnv's docstring).
-OBS_DIM = 14
-RATE_SCALE = 10.0  # rad/s per observation unit for the pendulum rates
-OBS_HIGH = np.array([10.0] * 8 + [1.0] * 4 + [10.0] * 2, dtype=np.float32)
+# Columns of ``rows``.
+STATE0, PATH0, REF0 = 0, 8, 8 + N_PATH_PARAMS
+T_NEXT = REF0 + 6
+OBS0 = T_NEXT + 1
+REWARD = OBS0 + OBS_DIM
+POS_X, POS_Y, ERROR = REWARD + 1, REWARD + 2, REWARD + 3
+TORQUE0 = ERROR + 1
+WIDTH = TORQUE0 + 2
+STATE = slice(STATE0, STATE0 + 8)
+PATH = slice(PATH0, PATH0 + N_PATH_PARAMS)
+REF = slice(REF0, REF0 + 6)
+OBS = slice(OBS0, OBS0 + OBS_DIM)
+POSITION = slice(POS_X, POS_Y + 1)
+TORQUE = slice(TORQUE0, TORQUE0 + 2)
 
-# aux columns: x, y, tracking error (m)
-AUX_DIM = 3
+# Columns of ``flags``.
+ACTIVE, CUSTOM, FINITE = 0, 1, 2
+
+# ``consts``: the model constants (``dynamics.model_constants``), then these.
+C_H, C_N, C_MAX_TORQUE = N_CONSTANTS, N_CONSTANTS + 1, N_CONSTANTS + 2
+C_DIST_X, C_DIST_Y, C_W_ERROR, C_W_EFFORT = range(N_CONSTANTS + 3, N_CONSTANTS + 7)
+
+
+def buffers(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh ``(rows, flags)`` for ``n`` envs, all active and finite."""
+    flags = np.zeros((n, 3), dtype=np.bool_)
+    flags[:, ACTIVE] = True
+    flags[:, FINITE] = True
+    return np.zeros((n, WIDTH)), flags
+
+
+def kernel_constants(model_consts: np.ndarray, config) -> np.ndarray:
+    """``consts`` for the kernels: the model's constants and an env's :class:`EnvConfig`."""
+    extra = (
+        config.physics_dt, config.substeps, config.params.max_torque,
+        *config.disturbance_torque, config.error_weight, config.effort_weight,
+    )
+    return np.concatenate([model_consts, np.asarray(extra, dtype=np.float64)])
 
 
 @numba.njit(cache=True, inline="always")
-def _path_row(pp, t, ref):
-    ang = pp[5] * t + pp[6]
+def _path_row(row):
+    t = row[T_NEXT]
+    ang = row[PATH0 + 5] * t + row[PATH0 + 6]
     c = math.cos(ang)
     s = math.sin(ang)
-    r = pp[4]
-    w = pp[5]
-    ref[0] = pp[0] + pp[2] * t + r * c
-    ref[1] = pp[1] + pp[3] * t + r * s
-    ref[2] = pp[2] - r * w * s
-    ref[3] = pp[3] + r * w * c
-    ref[4] = -r * w * w * c
-    ref[5] = -r * w * w * s
+    r = row[PATH0 + 4]
+    w = row[PATH0 + 5]
+    row[REF0] = row[PATH0] + row[PATH0 + 2] * t + r * c
+    row[REF0 + 1] = row[PATH0 + 1] + row[PATH0 + 3] * t + r * s
+    row[REF0 + 2] = row[PATH0 + 2] - r * w * s
+    row[REF0 + 3] = row[PATH0 + 3] + r * w * c
+    row[REF0 + 4] = -r * w * w * c
+    row[REF0 + 5] = -r * w * w * s
 
 
 @numba.njit(cache=True, inline="always")
-def _clip(x, hi):
-    if x > hi:
-        return hi
-    if x < -hi:
-        return -hi
-    if x != x:  # NaN never leaves the kernel
-        return 0.0
-    return x
-
-
-@numba.njit(cache=True, inline="always")
-def _observe_row(state, ref, k, obs, aux):
+def _observe_row(row, act_sq, k):
+    """Observation, reward, position and error of one row from its state and reference."""
     gr_x = k[K_GX] * k[K_R]
     gr_y = k[K_GY] * k[K_R]
-    px = gr_x * state[PHI]
-    py = gr_y * state[THETA]
-    vx = gr_x * state[DPHI]
-    vy = gr_y * state[DTHETA]
-    ex = ref[0] - px
-    ey = ref[1] - py
-    d_x = state[ALPHA] - state[THETA]  # pendulum angle from vertical, theta axis
-    d_y = state[BETA] - state[PHI]
-    obs[0] = _clip(ex, 10.0)
-    obs[1] = _clip(ey, 10.0)
-    obs[2] = _clip(ref[2] - vx, 10.0)
-    obs[3] = _clip(ref[3] - vy, 10.0)
-    obs[4] = _clip(ref[4], 10.0)
-    obs[5] = _clip(ref[5], 10.0)
-    obs[6] = _clip(vx, 10.0)
-    obs[7] = _clip(vy, 10.0)
-    obs[8] = _clip(math.sin(d_x), 1.0)
-    obs[9] = _clip(math.cos(d_x), 1.0)
-    obs[10] = _clip(math.sin(d_y), 1.0)
-    obs[11] = _clip(math.cos(d_y), 1.0)
-    obs[12] = _clip((state[DALPHA] - state[DTHETA]) / RATE_SCALE, 10.0)
-    obs[13] = _clip((state[DBETA] - state[DPHI]) / RATE_SCALE, 10.0)
-    aux[0] = px
-    aux[1] = py
-    aux[2] = math.sqrt(ex * ex + ey * ey)
+    px = gr_x * row[STATE0 + PHI]
+    py = gr_y * row[STATE0 + THETA]
+    error, reward = observe_and_reward(
+        row[REF0:REF0 + 6], px, py,
+        gr_x * row[STATE0 + DPHI], gr_y * row[STATE0 + DTHETA],
+        row[STATE0 + ALPHA] - row[STATE0 + THETA],  # pendulum angles from the vertical
+        row[STATE0 + BETA] - row[STATE0 + PHI],
+        row[STATE0 + DALPHA] - row[STATE0 + DTHETA],
+        row[STATE0 + DBETA] - row[STATE0 + DPHI],
+        act_sq, k[C_W_ERROR:C_W_EFFORT + 1], k[C_H] * k[C_N], row[OBS0:OBS0 + OBS_DIM],
+    )
+    row[POS_X] = px
+    row[POS_Y] = py
+    row[ERROR] = error
+    return reward
 
 
 @numba.njit(cache=True, inline="always")
-def _step_row(i, states, actions, active, k, h, n, max_torque, disturbance, paths, custom,
-              refs, t_next, obs, rewards, aux, torques, finite, weights, scratch):
-    if not active[i]:
+def _step_row(row, flag, action, k, scratch):
+    if not flag[ACTIVE]:
         return
-    ax = min(max(actions[i, 0], -1.0), 1.0)  # the paper's torque saturation
-    ay = min(max(actions[i, 1], -1.0), 1.0)
-    torques[i, 0] = ax * max_torque
-    torques[i, 1] = ay * max_torque
+    ax = min(max(action[0], -1.0), 1.0)  # the paper's torque saturation
+    ay = min(max(action[1], -1.0), 1.0)
+    max_torque = k[C_MAX_TORQUE]
+    row[TORQUE0] = ax * max_torque
+    row[TORQUE0 + 1] = ay * max_torque
     ok = integrate_row(
-        states[i], scratch, torques[i, 0] + disturbance[0], torques[i, 1] + disturbance[1],
-        h, n, k,
+        row[STATE0:STATE0 + 8], scratch, row[TORQUE0] + k[C_DIST_X],
+        row[TORQUE0 + 1] + k[C_DIST_Y], k[C_H], int(k[C_N]), k,
     )
-    finite[i] = ok
+    flag[FINITE] = ok
     if ok:
         for j in range(8):
-            states[i, j] = scratch[j]
-    if not custom[i]:
-        _path_row(paths[i], t_next[i], refs[i])
-    _observe_row(states[i], refs[i], k, obs[i], aux[i])
+            row[STATE0 + j] = scratch[j]
+    if not flag[CUSTOM]:
+        _path_row(row)
     # return ~ -(integral of error + effort) over the control period
-    rewards[i] = -h * n * (weights[0] * aux[i, 2] + weights[1] * (ax * ax + ay * ay))
+    row[REWARD] = _observe_row(row, ax * ax + ay * ay, k)
 
 
 @numba.njit(cache=True)
-def _first_nonfinite(actions, active):
+def _first_nonfinite(actions, flags):
     for i in range(actions.shape[0]):
-        if active[i] and not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
+        if flags[i, ACTIVE] and not (
+            math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])
+        ):
             return i
     return -1
 
 
 @numba.njit(cache=True)
-def step_serial(states, actions, active, k, h, n, max_torque, disturbance, paths, custom,
-                refs, t_next, obs, rewards, aux, torques, finite, weights):
+def step_serial(rows, flags, actions, consts):
     """Step every active env; returns the index of a non-finite action (nothing changed) or -1."""
-    bad = _first_nonfinite(actions, active)
+    bad = _first_nonfinite(actions, flags)
     if bad >= 0:
         return bad
     scratch = np.empty(8)
-    for i in range(states.shape[0]):
-        _step_row(i, states, actions, active, k, h, n, max_torque, disturbance, paths, custom,
-                  refs, t_next, obs, rewards, aux, torques, finite, weights, scratch)
+    for i in range(rows.shape[0]):
+        _step_row(rows[i], flags[i], actions[i], consts, scratch)
     return -1
 
 
 @numba.njit(cache=True, parallel=True)
-def step_parallel(states, actions, active, k, h, n, max_torque, disturbance, paths, custom,
-                  refs, t_next, obs, rewards, aux, torques, finite, weights):
+def step_parallel(rows, flags, actions, consts):
     """Like :func:`step_serial`, the envs spread over threads."""
-    bad = _first_nonfinite(actions, active)
+    bad = _first_nonfinite(actions, flags)
     if bad >= 0:
         return bad
-    for i in numba.prange(states.shape[0]):
+    for i in numba.prange(rows.shape[0]):
         scratch = np.empty(8)
-        _step_row(i, states, actions, active, k, h, n, max_torque, disturbance, paths, custom,
-                  refs, t_next, obs, rewards, aux, torques, finite, weights, scratch)
+        _step_row(rows[i], flags[i], actions[i], consts, scratch)
     return -1
 
 
 @numba.njit(cache=True)
-def observe(states, select, k, paths, custom, refs, t, obs, aux):
-    """Observations of the selected envs at time ``t`` (references of custom paths given)."""
-    for i in range(states.shape[0]):
+def observe(rows, flags, select, consts):
+    """Observations of the selected envs at their time ``T_NEXT`` (custom references given)."""
+    for i in range(rows.shape[0]):
         if select[i]:
-            if not custom[i]:
-                _path_row(paths[i], t[i], refs[i])
-            _observe_row(states[i], refs[i], k, obs[i], aux[i])
+            if not flags[i, CUSTOM]:
+                _path_row(rows[i])
+            _observe_row(rows[i], 0.0, consts)

@@ -28,10 +28,13 @@ import math
 import numba
 import numpy as np
 
+from . import checks
 from .params import SphereParams, as_params
 
 __all__ = [
     "MODELS",
+    "GROUND_SIGNS",
+    "check_model",
     "model_constants",
     "mass_matrix",
     "bias_vector",
@@ -46,6 +49,10 @@ __all__ = [
 #: The model variants, by name.
 MODELS = ("paper", "rolling")
 
+#: Ground frame of each model: ``x = sign_x R phi``, ``y = sign_y R theta`` (eqs. 6, 8 for the
+#: printed model; rolling without slip for the corrected one).
+GROUND_SIGNS = {"paper": (1.0, -1.0), "rolling": (-1.0, 1.0)}
+
 # Layout of the constants vector handed to the kernels.
 K_A, K_D, K_B, K_MGL, K_SIGMA, K_KAPPA, K_R, K_GX, K_GY = range(9)
 N_CONSTANTS = 9
@@ -56,9 +63,7 @@ THETA, ALPHA, PHI, BETA, DTHETA, DALPHA, DPHI, DBETA = range(8)
 
 def check_model(model: str) -> str:
     """Return ``model`` if it is a known variant, else raise ``ValueError``."""
-    if model not in MODELS:
-        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
-    return model
+    return checks.choice(model, "model", MODELS)
 
 
 def model_constants(params: SphereParams | None = None, model: str = "paper") -> np.ndarray:
@@ -75,8 +80,7 @@ def model_constants(params: SphereParams | None = None, model: str = "paper") ->
     k[K_SIGMA] = 1.0 if paper else -1.0
     k[K_KAPPA] = 1.0 if paper else 0.0
     k[K_R] = radius
-    k[K_GX] = 1.0 if paper else -1.0  # x = GX R phi
-    k[K_GY] = -1.0 if paper else 1.0  # y = GY R theta
+    k[K_GX], k[K_GY] = GROUND_SIGNS[model]  # x = GX R phi, y = GY R theta
     return k
 
 

@@ -8,60 +8,17 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from . import _config, _kernels
-from .dynamics import K_GX, K_GY, K_R, check_model, model_constants
-from .params import SphereParams
-from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
+from . import _kernels as kn
+from .config import ConfiguredEnv, EnvConfig, check_render_mode
+from .dynamics import check_model, model_constants
+from .episode import check_reset_options, episode_setup, noisy_observation
+from .task import OBS_HIGH, Obs
+from .trajectories import evaluate
 
-__all__ = ["SphereRollEnv", "Obs", "episode_setup"]
-
-
-class Obs:
-    """Named indices of the observation vector (see :class:`SphereRollEnv`)."""
-
-    POS_ERROR = slice(0, 2)  # reference - position, (x, y), m
-    VEL_ERROR = slice(2, 4)  # reference velocity - velocity, m/s
-    REF_ACCEL = slice(4, 6)  # reference acceleration, m/s^2
-    VELOCITY = slice(6, 8)  # sphere centre velocity, m/s
-    SIN_ALPHA_REL, COS_ALPHA_REL = 8, 9  # pendulum of the theta axis, alpha - theta
-    SIN_BETA_REL, COS_BETA_REL = 10, 11  # pendulum of the phi axis, beta - phi
-    RATE_ALPHA_REL, RATE_BETA_REL = 12, 13  # d(alpha - theta)/dt, d(beta - phi)/dt, / 10 rad/s
-    RATE_SCALE = _kernels.RATE_SCALE
-    DIM = _kernels.OBS_DIM
+__all__ = ["SphereRollEnv", "Obs"]
 
 
-def episode_setup(task, trajectory, initial_state, rng: np.random.Generator, k: np.ndarray):
-    """The path and start state of one episode.
-
-    Returns ``(traj, state, path_params, custom)``: ``path_params`` is the 7-vector of a
-    built-in path (zeros for a custom callable, ``custom`` then True).
-    """
-    if trajectory is not None:
-        traj = as_trajectory(trajectory)
-        if isinstance(traj, str):
-            traj = sample_task(traj, rng)
-    elif isinstance(task, str):
-        traj = sample_task(task, rng)
-    else:
-        traj = task
-    custom = not isinstance(traj, Trajectory)
-    path_params = np.zeros(7) if custom else traj.path_params
-    if initial_state is not None:
-        state = _config.initial_state(initial_state)
-    else:
-        start = getattr(traj, "initial_position", None)
-        if start is None:
-            start = evaluate(traj, 0.0)[:2]
-        start = np.asarray(start, dtype=np.float64)
-        if start.shape != (2,) or not np.all(np.isfinite(start)):
-            raise ValueError(f"trajectory initial_position must be finite (x, y), got {start!r}")
-        theta = start[1] / (k[K_GY] * k[K_R])
-        phi = start[0] / (k[K_GX] * k[K_R])
-        state = np.array([theta, theta, phi, phi, 0.0, 0.0, 0.0, 0.0])  # hanging, at rest
-    return traj, state, path_params, custom
-
-
-class SphereRollEnv(gym.Env):
+class SphereRollEnv(ConfiguredEnv, gym.Env):
     r"""A spherical rolling robot driven by a 2-DOF pendulum, tracking a path on the ground.
 
     ## Description
@@ -164,6 +121,10 @@ class SphereRollEnv(gym.Env):
     - ``observation_noise``: standard deviation of Gaussian observation noise; default 0.
     - ``render_mode``: ``"human"`` or ``"rgb_array"``.
 
+    All arguments are keywords. Those other than ``model`` and ``render_mode`` are the fields of
+    :class:`sphere_env.config.EnvConfig`, which checks them (``env.config``; each is also an
+    attribute of the env, e.g. ``env.control_dt``); an unknown one raises ``ValueError``.
+
     ## Version History
 
     - v1: the corrected model (``model="rolling"``). The printed model contradicts rolling
@@ -177,49 +138,20 @@ class SphereRollEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
 
-    def __init__(
-        self,
-        task="step",
-        control_dt: float = 0.01,
-        physics_dt: float = 0.001,
-        episode_time: float | None = None,
-        params: SphereParams | dict | None = None,
-        model: str = "paper",
-        render_mode: str | None = None,
-        error_weight: float = 1.0,
-        effort_weight: float = 0.01,
-        disturbance_torque=(0.0, 0.0),
-        observation_noise: float = 0.0,
-    ):
+    def __init__(self, *, model: str = "paper", render_mode: str | None = None, **kwargs: Any):
         self.model = check_model(model)
-        _config.configure(
-            self, task=task, control_dt=control_dt, physics_dt=physics_dt,
-            episode_time=episode_time, params=params, error_weight=error_weight,
-            effort_weight=effort_weight, disturbance_torque=disturbance_torque,
-            observation_noise=observation_noise,
-        )
-        render_mode = _config.render_mode(render_mode, self.metadata["render_modes"])
-        self.render_mode = render_mode
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.control_dt))}
 
         self._k = model_constants(self.params, self.model)
-        high = _kernels.OBS_HIGH
-        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self._consts = kn.kernel_constants(self._k, self.config)
+        self.observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
-        # Batch-of-one buffers for the kernels.
-        self._state = np.zeros((1, 8))
+        self._rows, self._flags = kn.buffers(1)  # a batch of one for the kernels
+        self._row = self._rows[0]
         self._action = np.zeros((1, 2))
-        self._active = np.ones(1, dtype=np.bool_)
-        self._paths = np.zeros((1, 7))
-        self._custom = np.zeros(1, dtype=np.bool_)
-        self._refs = np.zeros((1, 6))
-        self._t_next = np.zeros(1)
-        self._obs = np.zeros((1, _kernels.OBS_DIM))
-        self._reward = np.zeros(1)
-        self._aux = np.zeros((1, _kernels.AUX_DIM))
-        self._torque = np.zeros((1, 2))
-        self._finite = np.ones(1, dtype=np.bool_)
         self._steps = 0
         self.trajectory = None
         self._renderer = None
@@ -228,30 +160,25 @@ class SphereRollEnv(gym.Env):
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = _config.reset_options(options)
+        options = check_reset_options(options)
         traj, state, path_params, custom = episode_setup(
             self.task, options.get("trajectory"), options.get("initial_state"),
             self.np_random, self._k,
         )
         # Everything validated: only now change the env.
         self.trajectory = traj
-        self._state[0] = state
-        self._paths[0] = path_params
-        self._custom[0] = custom
-        self._torque[0] = 0.0
+        row = self._row
+        row[kn.STATE] = state
+        row[kn.PATH] = path_params
+        row[kn.TORQUE] = 0.0
+        row[kn.T_NEXT] = 0.0
+        self._flags[0, kn.CUSTOM] = custom
         self._steps = 0
-        self._t_next[0] = 0.0
         if custom:
-            self._refs[0] = evaluate(traj, 0.0)
-        _kernels.observe(
-            self._state, self._active, self._k, self._paths, self._custom, self._refs,
-            self._t_next, self._obs, self._aux,
-        )
+            row[kn.REF] = evaluate(traj, 0.0)
+        kn.observe(self._rows, self._flags, self._flags[:, kn.ACTIVE], self._consts)
         self._history = []
-        if self.render_mode is not None:
-            self._history.append((self._aux[0, :2].copy(), self._refs[0, :2].copy()))
-        if self.render_mode == "human":
-            self.render()
+        self._record()
         return self._observation(), self._info(True)
 
     def step(self, action):
@@ -262,41 +189,40 @@ class SphereRollEnv(gym.Env):
             raise ValueError(f"action must have shape (2,), got {act.shape}")
         self._action[0] = act
         t_next = (self._steps + 1) * self.control_dt
-        self._t_next[0] = t_next
-        if self._custom[0]:
-            self._refs[0] = evaluate(self.trajectory, t_next)
-        bad = _kernels.step_serial(
-            self._state, self._action, self._active, self._k, self.physics_dt, self.substeps,
-            self.params.max_torque, self.disturbance_torque, self._paths, self._custom,
-            self._refs, self._t_next, self._obs, self._reward, self._aux, self._torque,
-            self._finite, self.weights,
-        )
+        row = self._row
+        if self._flags[0, kn.CUSTOM]:
+            row[kn.REF] = evaluate(self.trajectory, t_next)
+        row[kn.T_NEXT] = t_next
+        bad = kn.step_serial(self._rows, self._flags, self._action, self._consts)
         if bad >= 0:
             raise ValueError(f"action must be finite, got {act.tolist()}")
         self._steps += 1
-        terminated = not self._finite[0]
+        finite = self._flags[0, kn.FINITE]
         truncated = self._steps >= self.max_steps
-        if self.render_mode is not None:
-            self._history.append((self._aux[0, :2].copy(), self._refs[0, :2].copy()))
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), float(self._reward[0]), terminated, truncated, self._info(
-            self._finite[0]
+        self._record()
+        return (
+            self._observation(), float(row[kn.REWARD]), not finite, truncated, self._info(finite)
         )
 
+    def _record(self) -> None:
+        if self.render_mode is not None:
+            self._history.append((self._row[kn.POSITION].copy(), self._row[kn.REF][:2].copy()))
+        if self.render_mode == "human":
+            self.render()
+
     def _observation(self) -> np.ndarray:
-        return _config.noisy_observation(self._obs[0], self.observation_noise, self.np_random)
+        return noisy_observation(self._row[kn.OBS], self.observation_noise, self.np_random)
 
     def _info(self, finite) -> dict[str, Any]:
-        state = self._state[0]
+        row = self._row
         return {
             "time": self._steps * self.control_dt,
-            "q": state[:4].copy(),
-            "qd": state[4:].copy(),
-            "position": self._aux[0, :2].copy(),
-            "reference": self._refs[0, :2].copy(),
-            "tracking_error": float(self._aux[0, 2]),
-            "torque": self._torque[0].copy(),
+            "q": row[0:4].copy(),
+            "qd": row[4:8].copy(),
+            "position": row[kn.POSITION].copy(),
+            "reference": row[kn.REF][:2].copy(),
+            "tracking_error": float(row[kn.ERROR]),
+            "torque": row[kn.TORQUE].copy(),
             "nonfinite": not finite,
         }
 
@@ -304,7 +230,7 @@ class SphereRollEnv(gym.Env):
     @property
     def state(self) -> np.ndarray:
         """A copy of ``(theta, alpha, phi, beta, dtheta, dalpha, dphi, dbeta)``."""
-        return self._state[0].copy()
+        return self._row[kn.STATE].copy()
 
     @property
     def time(self) -> float:
@@ -320,7 +246,7 @@ class SphereRollEnv(gym.Env):
             from .rendering import TopViewRenderer
 
             self._renderer = TopViewRenderer(self.render_mode, self.metadata["render_fps"])
-        state = self._state[0]
+        state = self._row[kn.STATE]
         return self._renderer.draw(
             self._history,
             pendulum_angles=(state[1] - state[0], state[3] - state[2]),
@@ -338,3 +264,6 @@ class SphereRollEnv(gym.Env):
         state["_renderer"] = None  # pygame surfaces don't pickle
         return state
 
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._row = self._rows[0]  # keep the row a view of the unpickled batch

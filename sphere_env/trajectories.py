@@ -18,27 +18,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["Trajectory", "Step", "Line", "Circle", "TASKS", "sample_task", "as_trajectory"]
+from .checks import finite, positive, vec2
+
+__all__ = [
+    "Trajectory", "Step", "Line", "Circle", "PAPER_CIRCLE", "TASKS", "sample_task",
+    "as_trajectory", "evaluate",
+]
 
 #: Names of the randomized tasks.
 TASKS = ("step", "line", "circle")
 
 # Layout of a parametric path vector: (p0x, p0y, vx, vy, r, omega, phase).
 N_PATH_PARAMS = 7
-
-
-def _vec2(value, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be a finite length-2 vector (m), got {value!r}")
-    return arr
-
-
-def _positive(value, name: str) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
-    return value
 
 
 class Trajectory:
@@ -76,8 +67,8 @@ class Step(Trajectory):
     """
 
     def __init__(self, target, start=(0.0, 0.0)):
-        self.target = _vec2(target, "target")
-        self.initial_position = _vec2(start, "start")
+        self.target = vec2(target, "target")
+        self.initial_position = vec2(start, "start")
         self.path_params = np.array([*self.target, 0.0, 0.0, 0.0, 0.0, 0.0])
 
     def __repr__(self) -> str:
@@ -88,8 +79,8 @@ class Line(Trajectory):
     """A straight line at constant ``velocity`` (m/s) from ``start``."""
 
     def __init__(self, velocity, start=(0.0, 0.0)):
-        self.velocity = _vec2(velocity, "velocity")
-        self.initial_position = _vec2(start, "start")
+        self.velocity = vec2(velocity, "velocity")
+        self.initial_position = vec2(start, "start")
         self.path_params = np.array([*self.initial_position, *self.velocity, 0.0, 0.0, 0.0])
 
     def __repr__(self) -> str:
@@ -110,12 +101,10 @@ class Circle(Trajectory):
     """
 
     def __init__(self, radius, period, center=(0.0, 0.0), phase=0.0, clockwise=False):
-        self.radius = _positive(radius, "radius")
-        self.period = _positive(period, "period")
-        self.center = _vec2(center, "center")
-        self.phase = float(phase)
-        if not math.isfinite(self.phase):
-            raise ValueError(f"phase must be finite (rad), got {phase!r}")
+        self.radius = positive(radius, "radius")
+        self.period = positive(period, "period")
+        self.center = vec2(center, "center")
+        self.phase = finite(phase, "phase", "rad")
         self.clockwise = bool(clockwise)
         omega = (-1.0 if self.clockwise else 1.0) * 2.0 * math.pi / self.period
         self.path_params = np.array([*self.center, 0.0, 0.0, self.radius, omega, self.phase])
@@ -126,6 +115,11 @@ class Circle(Trajectory):
             f"Circle(radius={self.radius}, period={self.period}, center={self.center.tolist()}, "
             f"phase={self.phase}, clockwise={self.clockwise})"
         )
+
+
+#: The paper's curvilinear path (Sec. V.B): radius 1 m, one lap in 20 s, centred at the origin,
+#: run counterclockwise from (1, 0) m; the robot starts at rest on it.
+PAPER_CIRCLE = Circle(1.0, 20.0)
 
 
 def sample_task(name: str, rng: np.random.Generator) -> Trajectory:

@@ -10,10 +10,12 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import _config, _kernels
+from . import _kernels as kn
+from . import checks
+from .config import ConfiguredEnv, EnvConfig
 from .dynamics import check_model, model_constants
-from .params import SphereParams
-from .sphere_roll import episode_setup
+from .episode import check_reset_options, episode_setup, noisy_observation
+from .task import OBS_DIM, OBS_HIGH
 from .trajectories import as_trajectory, evaluate
 
 __all__ = ["SphereRollVectorEnv"]
@@ -22,7 +24,7 @@ __all__ = ["SphereRollVectorEnv"]
 PARALLEL_THRESHOLD = 64
 
 
-class SphereRollVectorEnv(VectorEnv):
+class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
     """``num_envs`` SphereRoll robots stepped together in compiled code.
 
     Same arguments, spaces, rewards and ``info`` keys as
@@ -35,6 +37,9 @@ class SphereRollVectorEnv(VectorEnv):
     ``reset(options=...)`` takes ``"trajectory"`` (for every sub-env reset), ``"initial_state"``
     (shape (8,) or (num_envs, 8)) and ``"reset_mask"`` (a boolean array: reset only those
     sub-envs, Gymnasium's partial reset; the others keep their state and last observation).
+
+    Keyword arguments: ``num_envs``, ``model``, ``parallel`` (spread the envs over threads;
+    default: from 64 envs on) and the fields of :class:`~sphere_env.config.EnvConfig`.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -42,59 +47,35 @@ class SphereRollVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        task="step",
-        control_dt: float = 0.01,
-        physics_dt: float = 0.001,
-        episode_time: float | None = None,
-        params: SphereParams | dict | None = None,
+        *,
         model: str = "paper",
         render_mode: str | None = None,
-        error_weight: float = 1.0,
-        effort_weight: float = 0.01,
-        disturbance_torque=(0.0, 0.0),
-        observation_noise: float = 0.0,
         parallel: bool | None = None,
+        **kwargs: Any,
     ):
-        integer = isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool)
-        if not integer or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer in [1, inf), got {num_envs!r}")
+        n = checks.integer(num_envs, "num_envs")
         if render_mode is not None:
             raise ValueError(
                 "render_mode must be None for the vector env; render a single SphereRollEnv"
             )
-        self.num_envs = int(num_envs)
         self.model = check_model(model)
-        _config.configure(
-            self, task=task, control_dt=control_dt, physics_dt=physics_dt,
-            episode_time=episode_time, params=params, error_weight=error_weight,
-            effort_weight=effort_weight, disturbance_torque=disturbance_torque,
-            observation_noise=observation_noise,
-        )
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.num_envs = n
         self.render_mode = None
         self._k = model_constants(self.params, self.model)
-        parallel = self.num_envs >= PARALLEL_THRESHOLD if parallel is None else parallel
-        self._kernel = _kernels.step_parallel if parallel else _kernels.step_serial
+        self._consts = kn.kernel_constants(self._k, self.config)
+        parallel = n >= PARALLEL_THRESHOLD if parallel is None else parallel
+        self._kernel = kn.step_parallel if parallel else kn.step_serial
 
-        high = _kernels.OBS_HIGH
-        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.single_observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
 
-        n = self.num_envs
-        self._state = np.zeros((n, 8))
-        self._paths = np.zeros((n, 7))
-        self._custom = np.zeros(n, dtype=np.bool_)
-        self._refs = np.zeros((n, 6))
-        self._t_next = np.zeros(n)
-        self._obs = np.zeros((n, _kernels.OBS_DIM))
-        self._reward = np.zeros(n)
-        self._aux = np.zeros((n, _kernels.AUX_DIM))
-        self._torque = np.zeros((n, 2))
-        self._finite = np.ones(n, dtype=np.bool_)
+        self._rows, self._flags = kn.buffers(n)
         self._steps = np.zeros(n, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
-        self._last_obs = np.zeros((n, _kernels.OBS_DIM), dtype=np.float32)
+        self._last_obs = np.zeros((n, OBS_DIM), dtype=np.float32)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self.trajectories: list = [None] * n
 
@@ -104,40 +85,42 @@ class SphereRollVectorEnv(VectorEnv):
             self.task, trajectory, initial_state, self._rngs[i], self._k
         )
         self.trajectories[i] = traj
-        self._state[i] = state
-        self._paths[i] = path_params
-        self._custom[i] = custom
-        self._torque[i] = 0.0
+        row = self._rows[i]
+        row[kn.STATE] = state
+        row[kn.PATH] = path_params
+        row[kn.TORQUE] = 0.0
+        row[kn.T_NEXT] = 0.0
+        self._flags[i, kn.CUSTOM] = custom
+        self._flags[i, kn.FINITE] = True
         self._steps[i] = 0
-        self._t_next[i] = 0.0
-        self._finite[i] = True
         if custom:
-            self._refs[i] = evaluate(traj, 0.0)
+            row[kn.REF] = evaluate(traj, 0.0)
 
     def _observations(self, rows) -> np.ndarray:
         """Fresh observations for ``rows``, the last ones returned for the others."""
+        obs = self._rows[:, kn.OBS]
         if self.observation_noise > 0.0:
             for i in np.flatnonzero(rows):  # each sub-env draws from its own generator
-                self._last_obs[i] = _config.noisy_observation(
-                    self._obs[i], self.observation_noise, self._rngs[i]
+                self._last_obs[i] = noisy_observation(
+                    obs[i], self.observation_noise, self._rngs[i]
                 )
         else:
-            self._last_obs[rows] = self._obs[rows]
+            self._last_obs[rows] = obs[rows]
         return self._last_obs.copy()
 
     def _infos(self) -> dict[str, Any]:
-        n = self.num_envs
+        rows = self._rows
         info = {
             "time": self._steps * self.control_dt,
-            "q": self._state[:, :4].copy(),
-            "qd": self._state[:, 4:].copy(),
-            "position": self._aux[:, :2].copy(),
-            "reference": self._refs[:, :2].copy(),
-            "tracking_error": self._aux[:, 2].copy(),
-            "torque": self._torque.copy(),
-            "nonfinite": ~self._finite,
+            "q": rows[:, 0:4].copy(),
+            "qd": rows[:, 4:8].copy(),
+            "position": rows[:, kn.POSITION].copy(),
+            "reference": rows[:, kn.REF0:kn.REF0 + 2].copy(),
+            "tracking_error": rows[:, kn.ERROR].copy(),
+            "torque": rows[:, kn.TORQUE].copy(),
+            "nonfinite": ~self._flags[:, kn.FINITE],
         }
-        mask = np.ones(n, dtype=np.bool_)
+        mask = np.ones(self.num_envs, dtype=np.bool_)
         info.update({f"_{key}": mask for key in list(info)})
         return info
 
@@ -146,13 +129,13 @@ class SphereRollVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        elif checks.is_integer(seed):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {seed!r}")
-        options = _config.reset_options(options, ("trajectory", "initial_state", "reset_mask"))
+        options = check_reset_options(options, ("trajectory", "initial_state", "reset_mask"))
         mask = options.get("reset_mask")
         if mask is None:
             mask = np.ones(n, dtype=np.bool_)
@@ -178,10 +161,7 @@ class SphereRollVectorEnv(VectorEnv):
                 self._rngs[i], _ = seeding.np_random(seeds[i])
             self._reset_one(i, trajectory, None if initial is None else initial[i])
         self._autoreset[mask] = False
-        _kernels.observe(
-            self._state, mask, self._k, self._paths, self._custom, self._refs,
-            self._t_next, self._obs, self._aux,
-        )
+        kn.observe(self._rows, self._flags, mask, self._consts)
         return self._observations(mask), self._infos()
 
     def step(self, actions):
@@ -195,28 +175,22 @@ class SphereRollVectorEnv(VectorEnv):
             raise ValueError("actions must be finite")
         for i in np.flatnonzero(resetting):
             self._reset_one(i)
-        self._t_next[active] = (self._steps[active] + 1) * self.control_dt
-        for i in np.flatnonzero(active & self._custom):
-            self._refs[i] = evaluate(self.trajectories[i], self._t_next[i])
-        self._kernel(
-            self._state, actions, active, self._k, self.physics_dt, self.substeps,
-            self.params.max_torque, self.disturbance_torque, self._paths, self._custom,
-            self._refs, self._t_next, self._obs, self._reward, self._aux, self._torque,
-            self._finite, self.weights,
-        )
+        rows = self._rows
+        rows[active, kn.T_NEXT] = (self._steps[active] + 1) * self.control_dt
+        for i in np.flatnonzero(active & self._flags[:, kn.CUSTOM]):
+            rows[i, kn.REF] = evaluate(self.trajectories[i], rows[i, kn.T_NEXT])
+        self._flags[:, kn.ACTIVE] = active
+        self._kernel(rows, self._flags, actions, self._consts)
         if resetting.any():
-            _kernels.observe(
-                self._state, resetting, self._k, self._paths, self._custom, self._refs,
-                self._t_next, self._obs, self._aux,
-            )
-            self._reward[resetting] = 0.0
+            kn.observe(rows, self._flags, resetting, self._consts)
+            rows[resetting, kn.REWARD] = 0.0
         self._steps[active] += 1
-        terminated = active & ~self._finite
+        terminated = active & ~self._flags[:, kn.FINITE]
         truncated = active & (self._steps >= self.max_steps)
         self._autoreset = terminated | truncated
         return (
             self._observations(np.ones(n, dtype=np.bool_)),
-            self._reward.copy(),
+            rows[:, kn.REWARD].copy(),
             terminated,
             truncated,
             self._infos(),
@@ -225,4 +199,4 @@ class SphereRollVectorEnv(VectorEnv):
     @property
     def states(self) -> np.ndarray:
         """A copy of the (num_envs, 8) state array."""
-        return self._state.copy()
+        return self._rows[:, kn.STATE].copy()

@@ -18,7 +18,7 @@ mujoco = pytest.importorskip("mujoco")
 
 import sphere_env  # noqa: E402
 from sphere_env import Obs, SphereParams  # noqa: E402
-from sphere_env._kernels import OBS_HIGH  # noqa: E402
+from sphere_env.task import OBS_HIGH  # noqa: E402
 from sphere_env.robot3d import SphereRoll3DEnv, build_model, state_to_mujoco  # noqa: E402
 from sphere_env.trajectories import Circle, Line, Step  # noqa: E402
 

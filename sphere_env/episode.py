@@ -1,0 +1,73 @@
+"""What every SphereRoll env does at reset: check the options, pick the path, place the robot."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import checks
+from .dynamics import K_GX, K_GY, K_R
+from .task import OBS_HIGH
+from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
+
+__all__ = ["check_reset_options", "check_initial_state", "episode_setup", "noisy_observation"]
+
+RESET_OPTIONS = ("trajectory", "initial_state")
+
+
+def check_reset_options(options, known=RESET_OPTIONS) -> dict:
+    """Check ``reset``'s options: only the ``known`` keys are accepted."""
+    options = {} if options is None else dict(options)
+    unknown = set(options) - set(known)
+    if unknown:
+        raise ValueError(f"options may hold {list(known)}, got {sorted(unknown)}")
+    return options
+
+
+def check_initial_state(value) -> np.ndarray:
+    """A copy of ``value`` as the 8-vector ``(theta, alpha, phi, beta, dtheta, ...)``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"initial_state must be 8 finite numbers, got {value!r}") from None
+    if arr.shape != (8,) or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            "initial_state must be 8 finite numbers (theta, alpha, phi, beta, dtheta, dalpha, "
+            f"dphi, dbeta), got shape {arr.shape}"
+        )
+    return arr.copy()
+
+
+def episode_setup(task, trajectory, initial_state, rng: np.random.Generator, k: np.ndarray):
+    """The path and start state of one episode.
+
+    Returns ``(traj, state, path_params, custom)``: ``path_params`` is the 7-vector of a
+    built-in path (zeros for a custom callable, ``custom`` then True).
+    """
+    if trajectory is not None:
+        traj = as_trajectory(trajectory)
+        if isinstance(traj, str):
+            traj = sample_task(traj, rng)
+    elif isinstance(task, str):
+        traj = sample_task(task, rng)
+    else:
+        traj = task
+    custom = not isinstance(traj, Trajectory)
+    path_params = np.zeros(7) if custom else traj.path_params
+    if initial_state is not None:
+        state = check_initial_state(initial_state)
+    else:
+        start = getattr(traj, "initial_position", None)
+        if start is None:
+            start = evaluate(traj, 0.0)[:2]
+        start = checks.vec2(start, "trajectory initial_position")
+        theta = start[1] / (k[K_GY] * k[K_R])
+        phi = start[0] / (k[K_GX] * k[K_R])
+        state = np.array([theta, theta, phi, phi, 0.0, 0.0, 0.0, 0.0])  # hanging, at rest
+    return traj, state, path_params, custom
+
+
+def noisy_observation(obs: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
+    """``obs`` as float32, with Gaussian noise of ``std`` added and clipped to the bounds."""
+    if std > 0.0:
+        obs = np.clip(obs + std * rng.standard_normal(obs.shape), -OBS_HIGH, OBS_HIGH)
+    return obs.astype(np.float32)

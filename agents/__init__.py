@@ -1,9 +1,11 @@
-"""Reinforcement-learning agents for SphereRoll: training, shipped agents, benchmark.
+"""Reinforcement-learning agents for SphereRoll: training and shipped agents.
 
 - ``python -m agents.train``: train PPO or SAC (stable-baselines3), see :mod:`agents.train`;
 - :func:`load_pretrained`: the shipped agents, deterministic policies with SB3-style
-  ``predict``, stored as torch weights and JSON (no unpickling);
-- ``python -m agents.benchmark``: every policy on every task, model and control period.
+  ``predict``, stored as torch weights and JSON (no unpickling).
+
+The benchmark that compares them with the classical controllers is an application on top:
+``python -m studies.benchmark``.
 """
 
 from .pretrained import available, load_pretrained

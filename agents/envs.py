@@ -67,8 +67,10 @@ class MixedTaskVectorEnv(VectorEnv):
         for task in tasks:
             if task not in TASKS:
                 raise ValueError(f"tasks must be drawn from {TASKS}, got {task!r}")
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or (
-            num_envs < len(tasks)
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or (num_envs < len(tasks))
         ):
             raise ValueError(
                 f"num_envs must be an integer >= len(tasks) = {len(tasks)}, got {num_envs!r}"
@@ -169,9 +171,7 @@ class MixedTaskVectorEnv(VectorEnv):
     def step(self, actions):
         actions = np.asarray(actions)
         if actions.shape[0] != self.num_envs:
-            raise ValueError(
-                f"actions must have shape ({self.num_envs}, 2), got {actions.shape}"
-            )
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {actions.shape}")
         pairs = zip(self.groups, self.slices, strict=True)
         return self._merge([g.step(actions[sl]) for g, sl in pairs])
 
@@ -188,8 +188,7 @@ def make_vector_env(env_id: str, task: str, num_envs: int, **kwargs) -> VectorEn
     return gym.make_vec(env_id, num_envs=num_envs, task=task, **kwargs)
 
 
-def make_sb3_env(env_id: str, task: str, num_envs: int, monitor: bool = True,
-                 **kwargs) -> VecEnv:
+def make_sb3_env(env_id: str, task: str, num_envs: int, monitor: bool = True, **kwargs) -> VecEnv:
     """An SB3 ``VecEnv`` (adapter, optionally with ``VecMonitor``) of :func:`make_vector_env`."""
     env: VecEnv = GymnasiumVecEnvAdapter(make_vector_env(env_id, task, num_envs, **kwargs))
     if monitor:

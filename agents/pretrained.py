@@ -23,6 +23,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from . import algos
+
 __all__ = [
     "PRETRAINED_DIR",
     "PretrainedPolicy",
@@ -38,25 +40,15 @@ __all__ = [
 
 PRETRAINED_DIR = Path(__file__).with_name("pretrained")
 FORMAT_VERSION = 1
-ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
-SQUASH = {"ppo": "clip", "sac": "tanh"}
-
-
-def _activation_name(module: type[nn.Module]) -> str:
-    for name, cls in ACTIVATIONS.items():
-        if module is cls:
-            return name
-    raise ValueError(f"activation_fn must be one of {sorted(ACTIVATIONS)}, got {module!r}")
 
 
 def build_actor(obs_dim: int, hidden: list[int], act_dim: int, activation: str) -> nn.Sequential:
     """``Linear, act, ..., Linear`` with the given hidden sizes."""
-    if activation not in ACTIVATIONS:
-        raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, got {activation!r}")
+    act = algos.activation(activation)
     layers: list[nn.Module] = []
     size = obs_dim
     for width in hidden:
-        layers += [nn.Linear(size, width), ACTIVATIONS[activation]()]
+        layers += [nn.Linear(size, width), act()]
         size = width
     layers.append(nn.Linear(size, act_dim))
     return nn.Sequential(*layers)
@@ -141,12 +133,12 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         algo = "ppo"
         body = model.policy.mlp_extractor.policy_net
         head = model.policy.action_net
-        activation = _activation_name(model.policy.activation_fn)
+        activation = algos.activation_name(model.policy.activation_fn)
     elif isinstance(model, SAC):
         algo = "sac"
         body = model.actor.latent_pi
         head = model.actor.mu
-        activation = _activation_name(model.actor.activation_fn)
+        activation = algos.activation_name(model.actor.activation_fn)
         if model.actor.use_sde:
             raise ValueError("model must be trained with use_sde=False to be exported")
     else:
@@ -177,7 +169,7 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         "act_dim": head.out_features,
         "hidden": hidden,
         "activation": activation,
-        "squash": SQUASH[algo],
+        "squash": algos.SQUASH[algo],
         "obs_norm": obs_norm,
         **metadata,
     }
@@ -220,8 +212,12 @@ def available(directory: str | Path | None = None) -> list[tuple[str, str, float
     return found
 
 
-def load_pretrained(algo: str, env_id: str = "SphereRoll-v1", control_dt: float = 0.1,
-                    directory: str | Path | None = None) -> PretrainedPolicy:
+def load_pretrained(
+    algo: str,
+    env_id: str = "SphereRoll-v1",
+    control_dt: float = 0.1,
+    directory: str | Path | None = None,
+) -> PretrainedPolicy:
     """A shipped agent: ``load_pretrained("ppo", "SphereRoll-v1", 0.1).predict(obs)``.
 
     Raises ``ValueError`` listing the available ``(algo, env_id, control_dt)`` when there is
@@ -239,8 +235,9 @@ def load_pretrained(algo: str, env_id: str = "SphereRoll-v1", control_dt: float 
     )
 
 
-def export_run(run_dir: str | Path, directory: str | Path, which: str = "best",
-               evaluation: dict | None = None) -> Path:
+def export_run(
+    run_dir: str | Path, directory: str | Path, which: str = "best", evaluation: dict | None = None
+) -> Path:
     """Export ``RUN/<which>_model.zip`` (+ VecNormalize statistics) of an ``agents.train`` run.
 
     The metadata records the run's command, seed, steps and wall time from ``RUN/run.json``,
@@ -249,12 +246,10 @@ def export_run(run_dir: str | Path, directory: str | Path, which: str = "best",
     """
     import pickle
 
-    from stable_baselines3 import PPO, SAC
-
     run_dir = Path(run_dir)
     record = json.loads((run_dir / "run.json").read_text())
     algo = record["args"]["algo"]
-    model = {"ppo": PPO, "sac": SAC}[algo].load(str(run_dir / f"{which}_model.zip"), device="cpu")
+    model = algos.algorithm(algo).load(str(run_dir / f"{which}_model.zip"), device="cpu")
     vecnorm = None
     stats = run_dir / f"{which}_vecnormalize.pkl"
     if stats.exists():
@@ -274,7 +269,10 @@ def export_run(run_dir: str | Path, directory: str | Path, which: str = "best",
         "best_eval": json.loads(best.read_text()) if best.exists() else None,
     }
     policy = policy_from_sb3(
-        model, vecnorm, env_id=record["args"]["env"], control_dt=record["args"]["control_dt"],
+        model,
+        vecnorm,
+        env_id=record["args"]["env"],
+        control_dt=record["args"]["control_dt"],
         training=training,
     )
     policy.metadata["evaluation"] = paper_circle_rms(policy) if evaluation is None else evaluation
@@ -290,9 +288,9 @@ def paper_circle_rms(policy: PretrainedPolicy, env_id: str | None = None) -> dic
     import gymnasium as gym
 
     import sphere_env  # noqa: F401
-    from sphere_env.trajectories import Circle
+    from sphere_env.trajectories import PAPER_CIRCLE
 
-    env = gym.make(env_id or policy.env_id, task=Circle(1.0, 20.0), control_dt=policy.control_dt)
+    env = gym.make(env_id or policy.env_id, task=PAPER_CIRCLE, control_dt=policy.control_dt)
     obs, info = env.reset(seed=0)
     errors = [info["tracking_error"]]
     done = False
@@ -301,8 +299,10 @@ def paper_circle_rms(policy: PretrainedPolicy, env_id: str | None = None) -> dic
         errors.append(info["tracking_error"])
         done = terminated or truncated
     err = np.asarray(errors)
-    return {"paper_circle_rms_m": float(np.sqrt(np.mean(err**2))),
-            "paper_circle_max_m": float(err.max())}
+    return {
+        "paper_circle_rms_m": float(np.sqrt(np.mean(err**2))),
+        "paper_circle_max_m": float(err.max()),
+    }
 
 
 def write_index(directory: str | Path | None = None) -> Path:

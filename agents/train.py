@@ -36,6 +36,8 @@ import re
 import shlex
 import sys
 import time
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,7 +45,6 @@ from typing import Any
 import numpy as np
 import torch
 import yaml
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import (
     BaseCallback,
     CallbackList,
@@ -53,14 +54,22 @@ from stable_baselines3.common.callbacks import (
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
+from sphere_env.checks import choice
+
+from .algos import ALGOS, activation, algorithm
 from .envs import TRAIN_TASKS, check_task, make_sb3_env
 
-ALGOS = {"ppo": PPO, "sac": SAC}
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
-ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
 # Keys of the YAML files that agents.train uses itself rather than passing to the algorithm.
-OWN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "gamma_horizon", "reward_scale",
-            "squared_error_weight")
+OWN_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "gamma_horizon",
+    "reward_scale",
+    "squared_error_weight",
+)
 
 
 @dataclass
@@ -100,27 +109,40 @@ class Args:
     verbose: int = field(default=0, metadata={"help": "SB3 verbosity"})
 
 
-def parse_args(argv: list[str] | None = None) -> Args:
-    """Build an argparse parser from :class:`Args` and parse ``argv``."""
+def _field_type(annotation) -> tuple[type, bool]:
+    """``(base type, optional)`` of a field annotation such as ``float | None``."""
+    if typing.get_origin(annotation) not in (typing.Union, types.UnionType):
+        return annotation, False
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    return args[0], len(args) < len(typing.get_args(annotation))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """An argparse parser with one ``--flag`` per field of :class:`Args`."""
     parser = argparse.ArgumentParser(
         prog="python -m agents.train", description=__doc__.split("\n\n")[0]
     )
-    types = {"str": str, "float": float, "int": int, "int | None": int, "str | None": str}
     for f in dataclasses.fields(Args):
         flag = "--" + f.name.replace("_", "-")
+        kind, _ = _field_type(typing.get_type_hints(Args)[f.name])
         kwargs: dict[str, Any] = {"help": f.metadata.get("help", "")}
-        if f.type == "bool":
+        if kind is bool:
             kwargs.update(action=argparse.BooleanOptionalAction, default=f.default)
-        elif f.type == "list[str]":
+        elif typing.get_origin(kind) is list:
             kwargs.update(nargs="*", default=[], metavar="KEY=VALUE")
         else:
-            kwargs["type"] = types[f.type]
+            kwargs["type"] = kind
             if f.default is dataclasses.MISSING:
                 kwargs["required"] = True
             else:
                 kwargs["default"] = f.default
         parser.add_argument(flag, **kwargs)
-    ns = parser.parse_args(argv)
+    return parser
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    """Parse ``argv`` into :class:`Args`; ``ValueError`` names the first bad argument."""
+    ns = build_parser().parse_args(argv)
     args = Args(**vars(ns))
     check_args(args)
     return args
@@ -128,8 +150,7 @@ def parse_args(argv: list[str] | None = None) -> Args:
 
 def check_args(args: Args) -> None:
     """Raise ``ValueError`` naming the first bad argument."""
-    if args.algo not in ALGOS:
-        raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {args.algo!r}")
+    choice(args.algo, "algo", ALGOS)
     check_task(args.task)
     if not (isinstance(args.control_dt, (int, float)) and args.control_dt > 0):
         raise ValueError(f"control_dt must be a time in (0, inf) s, got {args.control_dt!r}")
@@ -199,9 +220,7 @@ def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, di
     policy_kwargs = dict(kwargs.get("policy_kwargs") or {})
     if "activation_fn" in policy_kwargs:
         name = policy_kwargs["activation_fn"]
-        if name not in ACTIVATIONS:
-            raise ValueError(f"activation_fn must be one of {sorted(ACTIVATIONS)}, got {name!r}")
-        policy_kwargs["activation_fn"] = ACTIVATIONS[name]
+        policy_kwargs["activation_fn"] = activation(name)
     kwargs["policy_kwargs"] = policy_kwargs
     return own, kwargs
 
@@ -216,8 +235,13 @@ class VecRewardScale(VecEnvWrapper):
     RMS error does. Both default to no change.
     """
 
-    def __init__(self, venv: VecEnv, scale: float = 1.0, squared_error_weight: float = 0.0,
-                 control_dt: float = 0.0):
+    def __init__(
+        self,
+        venv: VecEnv,
+        scale: float = 1.0,
+        squared_error_weight: float = 0.0,
+        control_dt: float = 0.0,
+    ):
         super().__init__(venv)
         self.scale = float(scale)
         self.squared_error_weight = float(squared_error_weight)
@@ -238,8 +262,9 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
     env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt)
     # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
     # syncs VecNormalize statistics through them).
-    env = VecRewardScale(env, own.get("reward_scale", 1.0),
-                         own.get("squared_error_weight", 0.0), args.control_dt)
+    env = VecRewardScale(
+        env, own.get("reward_scale", 1.0), own.get("squared_error_weight", 0.0), args.control_dt
+    )
     normalize = own.get("normalize")
     if normalize:
         norm = dict(normalize) if isinstance(normalize, dict) else {}
@@ -302,8 +327,9 @@ def seed_everything(seed: int, threads: int) -> None:
 
 
 # -- main -----------------------------------------------------------------------------------
-def train(args: Args, command: str | None = None,
-          callbacks: list[BaseCallback] | None = None) -> dict[str, Any]:
+def train(
+    args: Args, command: str | None = None, callbacks: list[BaseCallback] | None = None
+) -> dict[str, Any]:
     """Run one training; returns the run record also written to ``OUT/run.json``.
 
     ``command`` is recorded as the training command (default: built from ``args``);
@@ -311,8 +337,9 @@ def train(args: Args, command: str | None = None,
     """
     check_args(args)
     start = time.time()
-    hp = apply_overrides(load_hyperparams(args.algo, args.env, args.hyperparams_file),
-                         args.hyperparams)
+    hp = apply_overrides(
+        load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
+    )
     own, kwargs = resolve_hyperparams(hp, args.control_dt)
     seed_everything(args.seed, args.threads)
     out = Path(args.out)
@@ -321,7 +348,7 @@ def train(args: Args, command: str | None = None,
     n_envs = int(args.n_envs or own.get("n_envs", 1))
     total = int(args.timesteps or float(own.get("n_timesteps", 1e5)))
     gamma = kwargs.get("gamma", 0.99)
-    algo_cls = ALGOS[args.algo]
+    algo_cls = algorithm(args.algo)
 
     env = build_env(args, own, n_envs, gamma, training=True)
     record_path = out / "run.json"
@@ -341,7 +368,10 @@ def train(args: Args, command: str | None = None,
         model.set_random_seed(args.seed + steps)
     else:
         model = algo_cls(
-            own.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
+            own.get("policy", "MlpPolicy"),
+            env,
+            seed=args.seed,
+            device="cpu",
             verbose=args.verbose,
             tensorboard_log=str(out / "tb") if args.tensorboard else None,
             **kwargs,
@@ -352,10 +382,15 @@ def train(args: Args, command: str | None = None,
     callbacks = list(callbacks or [])
     if args.eval_freq > 0:
         eval_cb = FixedSeedEvalCallback(
-            eval_env, eval_seed=10_000 + args.seed,
-            n_eval_episodes=args.eval_episodes, eval_freq=max(1, args.eval_freq // n_envs),
-            best_model_save_path=str(out), log_path=str(out), deterministic=True,
-            callback_on_new_best=SaveBestExtras(out), verbose=0,
+            eval_env,
+            eval_seed=10_000 + args.seed,
+            n_eval_episodes=args.eval_episodes,
+            eval_freq=max(1, args.eval_freq // n_envs),
+            best_model_save_path=str(out),
+            log_path=str(out),
+            deterministic=True,
+            callback_on_new_best=SaveBestExtras(out),
+            verbose=0,
         )
         best_json = out / "best.json"
         if args.resume and best_json.exists():
@@ -364,8 +399,11 @@ def train(args: Args, command: str | None = None,
     if args.checkpoint_freq > 0:
         callbacks.append(
             CheckpointCallback(
-                save_freq=max(1, args.checkpoint_freq // n_envs), save_path=str(ckpt_dir),
-                name_prefix="model", save_replay_buffer=True, save_vecnormalize=True,
+                save_freq=max(1, args.checkpoint_freq // n_envs),
+                save_path=str(ckpt_dir),
+                name_prefix="model",
+                save_replay_buffer=True,
+                save_vecnormalize=True,
             )
         )
     if command is None:
@@ -373,8 +411,10 @@ def train(args: Args, command: str | None = None,
     remaining = max(0, total - done_steps)
     if remaining > 0:
         model.learn(
-            total_timesteps=remaining, callback=CallbackList(callbacks),
-            reset_num_timesteps=resumed_from is None, progress_bar=args.progress,
+            total_timesteps=remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=resumed_from is None,
+            progress_bar=args.progress,
             tb_log_name=args.algo,
         )
     model.save(str(out / "final_model.zip"))
@@ -387,8 +427,14 @@ def train(args: Args, command: str | None = None,
 
     wall = time.time() - start
     sessions = record.get("sessions", [])
-    sessions.append({"from_steps": done_steps, "to_steps": model.num_timesteps,
-                     "wall_time_s": round(wall, 1), "resumed": resumed_from is not None})
+    sessions.append(
+        {
+            "from_steps": done_steps,
+            "to_steps": model.num_timesteps,
+            "wall_time_s": round(wall, 1),
+            "resumed": resumed_from is not None,
+        }
+    )
     record = {
         "args": dataclasses.asdict(args),
         "command": record.get("command", command),
@@ -428,15 +474,16 @@ def command_line(args: Args) -> str:
     return " ".join(parts)
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
         args = parse_args(argv)
     except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
+        build_parser().error(str(exc))
     record = train(args, "python -m agents.train " + " ".join(shlex.quote(a) for a in argv))
     print(json.dumps({k: record[k] for k in ("timesteps", "wall_time_s", "seed")}))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -157,8 +157,9 @@ class GymnasiumVecEnvAdapter(VecEnv):
             raise ValueError("indices must be None: the sub-envs share one vector env object")
         setattr(self.venv, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None,
-                   **method_kwargs) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
         if indices is not None:
             raise ValueError("indices must be None: the sub-envs share one vector env object")
         return [getattr(self.venv, method_name)(*method_args, **method_kwargs)]

@@ -5,7 +5,7 @@
 - :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1).
 
 ``baselines.metrics`` holds the step, tracking and torque metrics and :func:`rollout`;
-``python -m baselines.reproduce`` reproduces the paper's Section V.
+``python -m studies.reproduce`` reproduces the paper's Section V.
 
 Example
 -------

@@ -94,8 +94,15 @@ class AxisModel:
         # Per-quantity, per-axis scale turning gathered observation rows into axis units.
         to_angle = 1.0 / (self.ground_sign * self.radius)
         self._scale = np.concatenate(
-            [to_angle, to_angle, to_angle, to_angle, np.ones(2), np.ones(2),
-             np.full(2, Obs.RATE_SCALE)]
+            [
+                to_angle,
+                to_angle,
+                to_angle,
+                to_angle,
+                np.ones(2),
+                np.ones(2),
+                np.full(2, Obs.RATE_SCALE),
+            ]
         )
 
     def linearizing_terms(self, s, c, pend_rate):
@@ -108,7 +115,7 @@ class AxisModel:
             n_h = sigma b s (d (dq1 - dq2)^2 + mp g l c)  (h = n_h / det = [M^-1 V]_1)
 
         Printed model: ``a = (2 d + b c) / det M``; rolling model: ``a = (d - b c) / det M``
-        (MODEL_NOTES, "Control: the system is underactuated"). ``pend_rate = d(q2 - q1)/dt``
+        (docs/model.md, "Control: the system is underactuated"). ``pend_rate = d(q2 - q1)/dt``
         (only its square enters).
         """
         det = self._ad - self._b2 * (c * c)
@@ -136,8 +143,10 @@ class AxisModel:
         with ``M0 = M(c = 1)`` and ``G = mp g l [[1, -1], [-1, 1]]`` (from ``V``, eq. 32).
         """
         m0 = np.array(
-            [[self.A + self.d + 2 * self.sigma * self.b, -(self.d + self.sigma * self.b)],
-             [-(self.d + self.sigma * self.b), self.d]]
+            [
+                [self.A + self.d + 2 * self.sigma * self.b, -(self.d + self.sigma * self.b)],
+                [-(self.d + self.sigma * self.b), self.d],
+            ]
         )
         g = self.mgl * np.array([[1.0, -1.0], [-1.0, 1.0]])
         m0_inv = np.linalg.inv(m0)

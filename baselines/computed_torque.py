@@ -10,7 +10,7 @@ done -- and what this class does -- is to linearize the *rolling* coordinate exa
 
 so that, with a matching model and no saturation, the rolling-angle error ``e = q1_d - q1`` obeys
 ``e'' + Kv e' + Kp e = 0`` (42). The pendulum is left as internal dynamics: stable (undamped) in
-the paper's printed model, **unstable** in the corrected rolling model (MODEL_NOTES, "Control: the
+the paper's printed model, **unstable** in the corrected rolling model (docs/model.md, "Control: the
 system is underactuated"), where this controller therefore runs away.
 """
 
@@ -64,8 +64,14 @@ class ComputedTorquePD(BasePolicy):
     rate. The torque is saturated at the action bounds (``max_torque`` of ``params``).
     """
 
-    def __init__(self, kp: float = 1.0, kv: float = 1.0, params=None, model: str = "paper",
-                 singular_tol: float = 0.1):
+    def __init__(
+        self,
+        kp: float = 1.0,
+        kv: float = 1.0,
+        params=None,
+        model: str = "paper",
+        singular_tol: float = 0.1,
+    ):
         self.kp = check_real(kp, "kp")
         self.kv = check_real(kv, "kv")
         self.singular_tol = check_real(singular_tol, "singular_tol", 0.0, high=1.0)

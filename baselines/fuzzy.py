@@ -106,7 +106,10 @@ def fuzzy_pd_direct(e_n, de_n) -> np.ndarray:
     knots = np.concatenate(
         [
             np.broadcast_to(np.array([0.0, 0.5, 1.0]), (*left.shape[:2], 3)),
-            left, 1.0 - left, right, 1.0 - right,
+            left,
+            1.0 - left,
+            right,
+            1.0 - right,
         ],
         axis=2,
     )
@@ -125,9 +128,12 @@ def fuzzy_pd_direct(e_n, de_n) -> np.ndarray:
 
 
 def _check_points(points) -> int:
-    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 7 or (
-        points - 1
-    ) % (N_SETS - 1):
+    if (
+        isinstance(points, bool)
+        or not isinstance(points, (int, np.integer))
+        or points < 7
+        or (points - 1) % (N_SETS - 1)
+    ):
         raise ValueError(f"surface_points must be an integer 6 k + 1 with k >= 1, got {points!r}")
     return int(points)
 
@@ -147,8 +153,8 @@ def _surface(points: int) -> np.ndarray:
     surface = np.empty((points, points))
     rows_per_chunk = max(1, 20000 // points)  # keep the (N, 6, 7) temporaries in cache
     for start in range(0, points, rows_per_chunk):
-        rows = grid[start:start + rows_per_chunk, None]
-        surface[start:start + rows_per_chunk] = fuzzy_pd_direct(rows, grid[None, :])
+        rows = grid[start : start + rows_per_chunk, None]
+        surface[start : start + rows_per_chunk] = fuzzy_pd_direct(rows, grid[None, :])
     # F(-e, -de) = -F(e, de) exactly (Table II and the sets are symmetric): enforce it on the
     # rounding level too, so zero error gives exactly zero output.
     surface = 0.5 * (surface - surface[::-1, ::-1])
@@ -222,18 +228,23 @@ class FuzzyPD(ComputedTorquePD):
     1 rad/s, i.e. 0.2 m and 0.2 m/s), ``output_gain = 2`` rad/s^2. Near the origin
     ``F ~ 1.44 (e_n + de_n)``, so small errors see a PD with ``Kp = Kv ~ 2.9`` (damping ratio
     about 0.85), while a large error saturates the output at ``8/9 * output_gain``, about twice
-    the paper PD's initial command on a 1 rad step. Measured on SphereRoll-v0, 1 rad step,
-    1 ms sampling (``python -m baselines.reproduce``): rise 1.51 s, overshoot 4.3 %, settling
-    3.97 s, peak torque 0.25 N m, against 1.64 s, 16.3 %, 8.07 s, 0.17 N m for the PD with
-    ``Kp = Kv = 1`` -- the paper's claims of Sec. V (smaller rise time, overshoot and settling
-    time, settling under 7 s, torque within 2.5 N m). The gains were chosen from a handful of
-    candidates by these claims (output gain 1.5: 8.5 % overshoot; 3: 0.5 %, but a larger
-    torque); they were not tuned on the circle.
+    the paper PD's initial command on a 1 rad step. The gains were chosen from a handful of
+    candidates by the paper's claims of Sec. V (smaller rise time, overshoot and settling time
+    than the PD, settling under 7 s, torque within 2.5 N m), not tuned on the circle; the
+    measured step responses are in ``docs/reproduce/metrics.md``
+    (``python -m studies.reproduce``).
     """
 
-    def __init__(self, params=None, model: str = "paper", error_gain: float = 1.0,
-                 rate_gain: float = 1.0, output_gain: float = 2.0, singular_tol: float = 0.1,
-                 surface_points: int = 601):
+    def __init__(
+        self,
+        params=None,
+        model: str = "paper",
+        error_gain: float = 1.0,
+        rate_gain: float = 1.0,
+        output_gain: float = 2.0,
+        singular_tol: float = 0.1,
+        surface_points: int = 601,
+    ):
         # kp, kv of the base class are unused: outer_loop below replaces the PD term
         super().__init__(kp=1.0, kv=1.0, params=params, model=model, singular_tol=singular_tol)
         self.error_gain = check_real(error_gain, "error_gain")

@@ -1,11 +1,11 @@
 """Discrete-time LQR per decoupled axis, for the corrected rolling model (SphereRoll-v1).
 
 The paper's computed-torque law linearizes the rolling coordinate and leaves the pendulum as
-internal dynamics, which are unstable in the corrected model (MODEL_NOTES, "Control: the system
-is underactuated"): it runs away there. A full-state linear controller stabilizes both bodies.
-Each axis (``q1`` rolling angle, ``q2`` pendulum angle relative to the shell) is linearized about
-the hanging pendulum at rest (eqs. 31-32 with ``sin(q2 - q1) ~ q2 - q1``, ``cos ~ 1``, the
-velocity-squared term dropped)::
+internal dynamics, which are unstable in the corrected model (``docs/model.md``, "Control: the
+system is underactuated"): it runs away there. A full-state linear controller stabilizes both
+bodies. Each axis (``q1`` rolling angle, ``q2`` pendulum angle relative to the shell) is
+linearized about the hanging pendulum at rest (eqs. 31-32 with ``sin(q2 - q1) ~ q2 - q1``,
+``cos ~ 1``, the velocity-squared term dropped)::
 
     M0 dd q + G q = B tau,   M0 = M(c = 1),   G = mp g l [[1, -1], [-1, 1]],   B = (kappa, 1)
 
@@ -84,10 +84,9 @@ class LQR(BasePolicy):
         [0, inf). Default ``(10, 0, 1, 0.1)``: position error dominates, the rolling rate is
         damped, the pendulum left free except for a little damping of its rate.
     torque_weight : float
-        ``R`` on the motor torque (N m), in (0, inf). Default 4: a 0.3 m step in each axis
-        needs at most about 2.2 N m at a 10 ms period (no saturation) and settles (2 %) in
-        under 1.8 s with about 1 % overshoot at 0.01, 0.1 and 0.15 s. (MODEL_NOTES' ``R = 1``
-        saturates on that step at 10 ms and needs 2.4 s with 2.4 % overshoot at 0.15 s.)
+        ``R`` on the motor torque (N m), in (0, inf). Default 4, chosen so that a 0.3 m step in
+        each axis does not saturate the torque at a 10 ms period (``R = 1`` does); the step
+        responses are in ``docs/reproduce/metrics.md``.
     feedforward : bool
         Feed forward the reference's velocity, acceleration, pendulum angle and torque (default
         True); without, the reference state is ``(q1_d, q1_d, 0, 0)`` and ``tau_d = 0``.
@@ -100,9 +99,15 @@ class LQR(BasePolicy):
         Eigenvalues of ``A_d - B_d K`` (inside the unit circle).
     """
 
-    def __init__(self, control_dt: float, params=None, model: str = "rolling",
-                 state_weights=DEFAULT_STATE_WEIGHTS, torque_weight: float = DEFAULT_TORQUE_WEIGHT,
-                 feedforward: bool = True):
+    def __init__(
+        self,
+        control_dt: float,
+        params=None,
+        model: str = "rolling",
+        state_weights=DEFAULT_STATE_WEIGHTS,
+        torque_weight: float = DEFAULT_TORQUE_WEIGHT,
+        feedforward: bool = True,
+    ):
         self.control_dt = check_real(control_dt, "control_dt")
         self.axis_model = AxisModel(params, model)
         self.model = self.axis_model.model

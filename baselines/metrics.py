@@ -23,8 +23,14 @@ def _first_time(time, mask):
     return float(time[idx[0]]) if idx.size else math.nan
 
 
-def step_metrics(time, response, final_value, initial_value: float = 0.0,
-                 settling_threshold: float = 0.02, rise_limits=(0.1, 0.9)) -> dict:
+def step_metrics(
+    time,
+    response,
+    final_value,
+    initial_value: float = 0.0,
+    settling_threshold: float = 0.02,
+    rise_limits=(0.1, 0.9),
+) -> dict:
     """Step-response characteristics of a sampled response.
 
     The response is normalized as ``r = (response - initial_value) / (final_value -
@@ -128,8 +134,14 @@ def torque_metrics(torque, dt: float, max_torque: float = 2.5, rtol: float = 1e-
     }
 
 
-def rollout(env, policy, seed: int | None = None, options: dict | None = None, hold: int = 1,
-            max_steps: int | None = None) -> dict:
+def rollout(
+    env,
+    policy,
+    seed: int | None = None,
+    options: dict | None = None,
+    hold: int = 1,
+    max_steps: int | None = None,
+) -> dict:
     """Run ``policy`` on a single SphereRoll env for one episode and record it.
 
     Parameters

@@ -50,7 +50,8 @@ def skfuzzy_seconds_per_eval(evals: int = 20) -> float | None:
     table = rule_table()
     rules = [
         ctrl.Rule(err[LABELS[i]] & rate[LABELS[j]], out[LABELS[table[i, j]]])
-        for i in range(7) for j in range(7)
+        for i in range(7)
+        for j in range(7)
     ]
     sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
     rng = np.random.default_rng(0)
@@ -69,19 +70,26 @@ def main() -> None:
     print("|---|---|")
     fuzzy = FuzzyPD()
     seconds = best_of(lambda: fuzzy.predict(batch), 3)
-    print(f"| FuzzyPD batched, fuzzy evaluations/s (2 per observation; target >= 100,000) "
-          f"| {2 * len(batch) / seconds:,.0f} |")
+    print(
+        f"| FuzzyPD batched, fuzzy evaluations/s (2 per observation; target >= 100,000) "
+        f"| {2 * len(batch) / seconds:,.0f} |"
+    )
     one = batch[0]
-    for name, policy in (("ComputedTorquePD", ComputedTorquePD()), ("FuzzyPD", fuzzy),
-                         ("LQR", LQR(control_dt=0.1))):
+    for name, policy in (
+        ("ComputedTorquePD", ComputedTorquePD()),
+        ("FuzzyPD", fuzzy),
+        ("LQR", LQR(control_dt=0.1)),
+    ):
         per_call = best_of(lambda p=policy: [p.predict(one) for _ in range(1000)]) / 1000
         print(f"| {name} single predict, us (target <= 50) | {per_call * 1e6:.1f} |")
     ref = skfuzzy_seconds_per_eval()
     if ref is not None:
         print(f"| scikit-fuzzy one evaluation (reference), us | {ref * 1e6:,.0f} |")
         ours = best_of(lambda: [fuzzy.predict(one) for _ in range(1000)]) / 1000
-        print(f"| FuzzyPD single predict speed-up over scikit-fuzzy (2 evaluations) | "
-              f"{2 * ref / ours:,.0f}x |")
+        print(
+            f"| FuzzyPD single predict speed-up over scikit-fuzzy (2 evaluations) | "
+            f"{2 * ref / ours:,.0f}x |"
+        )
 
 
 if __name__ == "__main__":

@@ -64,8 +64,11 @@ STARTUP = (
 def startup_time() -> float:
     subprocess.run([sys.executable, "-c", STARTUP], check=True, capture_output=True)  # warm cache
     runs = [
-        float(subprocess.run([sys.executable, "-c", STARTUP], check=True, capture_output=True,
-                             text=True).stdout)
+        float(
+            subprocess.run(
+                [sys.executable, "-c", STARTUP], check=True, capture_output=True, text=True
+            ).stdout
+        )
         for _ in range(3)
     ]
     return min(runs)

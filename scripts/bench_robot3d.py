@@ -81,18 +81,25 @@ def main() -> None:
         rates["raw loop"].append(raw_rate(model, data, start_state, n, args.seconds, False))
         rates["raw nstep"].append(raw_rate(model, data, start_state, n, args.seconds, True))
     ratio_loop = statistics.median(
-        e / r for e, r in zip(rates["env"], rates["raw loop"], strict=True))
+        e / r for e, r in zip(rates["env"], rates["raw loop"], strict=True)
+    )
     ratio_nstep = statistics.median(
-        e / r for e, r in zip(rates["env"], rates["raw nstep"], strict=True))
+        e / r for e, r in zip(rates["env"], rates["raw nstep"], strict=True)
+    )
     med = {k: statistics.median(v) for k, v in rates.items()}
-    print(f"MuJoCo {mujoco.__version__}, RK4, physics_dt 1 ms, control_dt {CONTROL_DT} s "
-          f"({base.substeps} MuJoCo steps per env step), median of {args.rounds} rounds\n")
+    print(
+        f"MuJoCo {mujoco.__version__}, RK4, physics_dt 1 ms, control_dt {CONTROL_DT} s "
+        f"({base.substeps} MuJoCo steps per env step), median of {args.rounds} rounds\n"
+    )
     print("| what | control steps/s | MuJoCo steps/s |")
     print("|---|---|---|")
     for name, value in med.items():
         print(f"| {name} | {value:,.0f} | {value * base.substeps:,.0f} |")
-    print(f"\nratio env / raw loop: {ratio_loop:.2f}; env / raw nstep: {ratio_nstep:.2f} "
-          "(issue target: >= 0.5)")
+    print(
+        f"\nratio env / raw loop: {ratio_loop:.2f}; env / raw nstep: {ratio_nstep:.2f} "
+        "(issue target: >= 0.5)"
+    )
+
 
 if __name__ == "__main__":
     main()

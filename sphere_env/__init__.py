@@ -17,7 +17,12 @@ from .sphere_roll import SphereRollEnv
 from .task import Obs
 
 __all__ = [
-    "EnvConfig", "SphereParams", "SphereRollEnv", "Obs", "radius_of_curvature", "trajectories"
+    "EnvConfig",
+    "SphereParams",
+    "SphereRollEnv",
+    "Obs",
+    "radius_of_curvature",
+    "trajectories",
 ]
 __version__ = "0.1.0"
 

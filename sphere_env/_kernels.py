@@ -72,8 +72,12 @@ def buffers(n: int) -> tuple[np.ndarray, np.ndarray]:
 def kernel_constants(model_consts: np.ndarray, config) -> np.ndarray:
     """``consts`` for the kernels: the model's constants and an env's :class:`EnvConfig`."""
     extra = (
-        config.physics_dt, config.substeps, config.params.max_torque,
-        *config.disturbance_torque, config.error_weight, config.effort_weight,
+        config.physics_dt,
+        config.substeps,
+        config.params.max_torque,
+        *config.disturbance_torque,
+        config.error_weight,
+        config.effort_weight,
     )
     return np.concatenate([model_consts, np.asarray(extra, dtype=np.float64)])
 
@@ -102,13 +106,19 @@ def _observe_row(row, act_sq, k):
     px = gr_x * row[STATE0 + PHI]
     py = gr_y * row[STATE0 + THETA]
     error, reward = observe_and_reward(
-        row[REF0:REF0 + 6], px, py,
-        gr_x * row[STATE0 + DPHI], gr_y * row[STATE0 + DTHETA],
+        row[REF0 : REF0 + 6],
+        px,
+        py,
+        gr_x * row[STATE0 + DPHI],
+        gr_y * row[STATE0 + DTHETA],
         row[STATE0 + ALPHA] - row[STATE0 + THETA],  # pendulum angles from the vertical
         row[STATE0 + BETA] - row[STATE0 + PHI],
         row[STATE0 + DALPHA] - row[STATE0 + DTHETA],
         row[STATE0 + DBETA] - row[STATE0 + DPHI],
-        act_sq, k[C_W_ERROR:C_W_EFFORT + 1], k[C_H] * k[C_N], row[OBS0:OBS0 + OBS_DIM],
+        act_sq,
+        k[C_W_ERROR : C_W_EFFORT + 1],
+        k[C_H] * k[C_N],
+        row[OBS0 : OBS0 + OBS_DIM],
     )
     row[POS_X] = px
     row[POS_Y] = py
@@ -126,8 +136,13 @@ def _step_row(row, flag, action, k, scratch):
     row[TORQUE0] = ax * max_torque
     row[TORQUE0 + 1] = ay * max_torque
     ok = integrate_row(
-        row[STATE0:STATE0 + 8], scratch, row[TORQUE0] + k[C_DIST_X],
-        row[TORQUE0 + 1] + k[C_DIST_Y], k[C_H], int(k[C_N]), k,
+        row[STATE0 : STATE0 + 8],
+        scratch,
+        row[TORQUE0] + k[C_DIST_X],
+        row[TORQUE0 + 1] + k[C_DIST_Y],
+        k[C_H],
+        int(k[C_N]),
+        k,
     )
     flag[FINITE] = ok
     if ok:
@@ -142,9 +157,7 @@ def _step_row(row, flag, action, k, scratch):
 @numba.njit(cache=True)
 def _first_nonfinite(actions, flags):
     for i in range(actions.shape[0]):
-        if flags[i, ACTIVE] and not (
-            math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])
-        ):
+        if flags[i, ACTIVE] and not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
             return i
     return -1
 

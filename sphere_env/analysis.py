@@ -38,8 +38,10 @@ def radius_of_curvature(theta_dot, beta, params: SphereParams | None = None) -> 
     if not (np.all(np.isfinite(theta_dot)) and np.all(np.isfinite(beta))):
         raise ValueError("theta_dot and beta must be finite")
     r, m, length = p.radius, p.pendulum_mass, p.pendulum_length
-    num = r * theta_dot**2 * (
-        p.sphere_inertia - m * r * length * np.cos(beta) + r**2 * (p.sphere_mass + m)
+    num = (
+        r
+        * theta_dot**2
+        * (p.sphere_inertia - m * r * length * np.cos(beta) + r**2 * (p.sphere_mass + m))
     )
     den = m * p.gravity * length * np.sin(beta)
     with np.errstate(divide="ignore", invalid="ignore"):

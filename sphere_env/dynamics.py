@@ -107,9 +107,7 @@ def _axis_rk4(q1, q2, w1, w2, tau, h, n, k):
     sixth = h / 6.0
     for _ in range(n):
         a1, b1 = _axis_accel(q1, q2, w1, w2, tau, k)
-        a2, b2 = _axis_accel(
-            q1 + half * w1, q2 + half * w2, w1 + half * a1, w2 + half * b1, tau, k
-        )
+        a2, b2 = _axis_accel(q1 + half * w1, q2 + half * w2, w1 + half * a1, w2 + half * b1, tau, k)
         a3, b3 = _axis_accel(
             q1 + half * (w1 + half * a1),
             q2 + half * (w2 + half * b1),
@@ -140,9 +138,7 @@ def integrate_row(state, out, tau_x, tau_y, h, n, k):
     th, al, dth, dal = _axis_rk4(
         state[THETA], state[ALPHA], state[DTHETA], state[DALPHA], tau_x, h, n, k
     )
-    ph, be, dph, dbe = _axis_rk4(
-        state[PHI], state[BETA], state[DPHI], state[DBETA], tau_y, h, n, k
-    )
+    ph, be, dph, dbe = _axis_rk4(state[PHI], state[BETA], state[DPHI], state[DBETA], tau_y, h, n, k)
     out[THETA] = th
     out[ALPHA] = al
     out[PHI] = ph
@@ -183,8 +179,11 @@ def rk4_step(
     """
     k = model_constants(params, model)
     return _rk4_step(
-        np.asarray(state, dtype=np.float64), np.asarray(torque, dtype=np.float64),
-        float(dt), int(substeps), k,
+        np.asarray(state, dtype=np.float64),
+        np.asarray(torque, dtype=np.float64),
+        float(dt),
+        int(substeps),
+        k,
     )
 
 

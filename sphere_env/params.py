@@ -44,9 +44,7 @@ class SphereParams:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(
-                    f"{field.name} must be a real number in (0, inf), got {value!r}"
-                )
+                raise ValueError(f"{field.name} must be a real number in (0, inf), got {value!r}")
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"{field.name} must be in (0, inf), got {value!r}")
             object.__setattr__(self, field.name, float(value))

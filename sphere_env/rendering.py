@@ -18,9 +18,7 @@ class TopViewRenderer:
         try:
             import pygame
         except ImportError as exc:  # pragma: no cover - depends on the install
-            raise ImportError(
-                "rendering needs pygame: pip install 'sphereroll[render]'"
-            ) from exc
+            raise ImportError("rendering needs pygame: pip install 'sphereroll[render]'") from exc
         self.pygame = pygame
         self.render_mode = render_mode
         self.fps = fps

@@ -162,8 +162,11 @@ class SphereRollEnv(ConfiguredEnv, gym.Env):
         super().reset(seed=seed)
         options = check_reset_options(options)
         traj, state, path_params, custom = episode_setup(
-            self.task, options.get("trajectory"), options.get("initial_state"),
-            self.np_random, self._k,
+            self.task,
+            options.get("trajectory"),
+            options.get("initial_state"),
+            self.np_random,
+            self._k,
         )
         # Everything validated: only now change the env.
         self.trajectory = traj
@@ -201,7 +204,11 @@ class SphereRollEnv(ConfiguredEnv, gym.Env):
         truncated = self._steps >= self.max_steps
         self._record()
         return (
-            self._observation(), float(row[kn.REWARD]), not finite, truncated, self._info(finite)
+            self._observation(),
+            float(row[kn.REWARD]),
+            not finite,
+            truncated,
+            self._info(finite),
         )
 
     def _record(self) -> None:

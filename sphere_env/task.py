@@ -45,9 +45,7 @@ _TABLE = (
 )
 
 OBS_DIM = sum(size for _, _, size, _ in _TABLE)
-OBS_HIGH = np.concatenate([np.full(size, bound) for _, _, size, bound in _TABLE]).astype(
-    np.float32
-)
+OBS_HIGH = np.concatenate([np.full(size, bound) for _, _, size, bound in _TABLE]).astype(np.float32)
 
 
 class Obs:
@@ -91,8 +89,7 @@ def _clip(x, hi):
 
 
 @numba.njit(cache=True, inline="always")
-def observe_and_reward(ref, px, py, vx, vy, ang_x, ang_y, rate_x, rate_y, act_sq, weights, dt,
-                       obs):
+def observe_and_reward(ref, px, py, vx, vy, ang_x, ang_y, rate_x, rate_y, act_sq, weights, dt, obs):
     """Write the observation row ``obs`` and return ``(tracking_error, reward)``.
 
     Parameters

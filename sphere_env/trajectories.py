@@ -21,8 +21,15 @@ import numpy as np
 from .checks import finite, positive, vec2
 
 __all__ = [
-    "Trajectory", "Step", "Line", "Circle", "PAPER_CIRCLE", "TASKS", "sample_task",
-    "as_trajectory", "evaluate",
+    "Trajectory",
+    "Step",
+    "Line",
+    "Circle",
+    "PAPER_CIRCLE",
+    "TASKS",
+    "sample_task",
+    "as_trajectory",
+    "evaluate",
 ]
 
 #: Names of the randomized tasks.

@@ -101,9 +101,7 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
         obs = self._rows[:, kn.OBS]
         if self.observation_noise > 0.0:
             for i in np.flatnonzero(rows):  # each sub-env draws from its own generator
-                self._last_obs[i] = noisy_observation(
-                    obs[i], self.observation_noise, self._rngs[i]
-                )
+                self._last_obs[i] = noisy_observation(obs[i], self.observation_noise, self._rngs[i])
         else:
             self._last_obs[rows] = obs[rows]
         return self._last_obs.copy()
@@ -115,7 +113,7 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
             "q": rows[:, 0:4].copy(),
             "qd": rows[:, 4:8].copy(),
             "position": rows[:, kn.POSITION].copy(),
-            "reference": rows[:, kn.REF0:kn.REF0 + 2].copy(),
+            "reference": rows[:, kn.REF0 : kn.REF0 + 2].copy(),
             "tracking_error": rows[:, kn.ERROR].copy(),
             "torque": rows[:, kn.TORQUE].copy(),
             "nonfinite": ~self._flags[:, kn.FINITE],

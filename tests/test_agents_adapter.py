@@ -74,8 +74,12 @@ def test_adapter_partial_resets_with_reset_mask():
 
 
 def test_adapter_rejects_same_step_autoreset():
-    venv = gym.make_vec("SphereRoll-v1", num_envs=2, vectorization_mode="sync",
-                        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP})
+    venv = gym.make_vec(
+        "SphereRoll-v1",
+        num_envs=2,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP},
+    )
     with pytest.raises(ValueError, match="autoreset_mode"):
         GymnasiumVecEnvAdapter(venv)
 

@@ -41,8 +41,9 @@ def _model(algo):
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_round_trip_gives_identical_actions(tmp_path, algo):
     model, vecnorm = _model(algo)
-    policy = policy_from_sb3(model, vecnorm, env_id="SphereRoll-v1", control_dt=0.1,
-                             training={"seed": 0})
+    policy = policy_from_sb3(
+        model, vecnorm, env_id="SphereRoll-v1", control_dt=0.1, training={"seed": 0}
+    )
     path = export_policy(policy, tmp_path)
     assert path.name == f"{algo}_SphereRoll-v1_dt0.1.pt"
     torch.load(path, weights_only=True)  # plain tensors only
@@ -60,8 +61,9 @@ def test_round_trip_gives_identical_actions(tmp_path, algo):
 
 def test_unknown_combination_lists_available(tmp_path):
     model, vecnorm = _model("ppo")
-    export_policy(policy_from_sb3(model, vecnorm, env_id="SphereRoll-v0", control_dt=0.15),
-                  tmp_path)
+    export_policy(
+        policy_from_sb3(model, vecnorm, env_id="SphereRoll-v0", control_dt=0.15), tmp_path
+    )
     assert available(tmp_path) == [("ppo", "SphereRoll-v0", 0.15)]
     with pytest.raises(ValueError, match=r"\('ppo', 'SphereRoll-v0', 0.15\)"):
         load_pretrained("sac", "SphereRoll-v0", 0.15, directory=tmp_path)

@@ -14,17 +14,38 @@ from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 from agents import train as tr  # noqa: E402
 
 TINY = {
-    "ppo": ["n_steps=32", "batch_size=48", "n_epochs=2",
-            "policy_kwargs.net_arch={pi: [16], vf: [16]}"],
-    "sac": ["learning_starts=60", "batch_size=32", "buffer_size=2000", "gradient_steps=1",
-            "policy_kwargs.net_arch=[16]"],
+    "ppo": [
+        "n_steps=32",
+        "batch_size=48",
+        "n_epochs=2",
+        "policy_kwargs.net_arch={pi: [16], vf: [16]}",
+    ],
+    "sac": [
+        "learning_starts=60",
+        "batch_size=32",
+        "buffer_size=2000",
+        "gradient_steps=1",
+        "policy_kwargs.net_arch=[16]",
+    ],
 }
 
 
 def _args(tmp_path, algo, name="run", **kw):
-    base = dict(algo=algo, env="SphereRoll-v1", task="mixed", control_dt=0.15, timesteps=288,
-                seed=3, out=str(tmp_path / name), hyperparams=TINY[algo], n_envs=3,
-                eval_freq=144, eval_episodes=3, checkpoint_freq=96, progress=False)
+    base = dict(
+        algo=algo,
+        env="SphereRoll-v1",
+        task="mixed",
+        control_dt=0.15,
+        timesteps=288,
+        seed=3,
+        out=str(tmp_path / name),
+        hyperparams=TINY[algo],
+        n_envs=3,
+        eval_freq=144,
+        eval_episodes=3,
+        checkpoint_freq=96,
+        progress=False,
+    )
     base.update(kw)
     return tr.Args(**base)
 
@@ -40,8 +61,14 @@ def test_training_smoke_and_determinism(tmp_path, algo):
     assert rec["timesteps"] >= 288
     assert rec["gamma"] == pytest.approx(np.exp(-0.15 / 4.0), abs=1e-6)  # gamma_horizon
     out = tmp_path / "a"
-    for name in ("best_model.zip", "best_vecnormalize.pkl", "final_model.zip", "run.json",
-                 "best.json", "evaluations.npz"):
+    for name in (
+        "best_model.zip",
+        "best_vecnormalize.pkl",
+        "final_model.zip",
+        "run.json",
+        "best.json",
+        "evaluations.npz",
+    ):
         assert (out / name).exists(), name
     assert tr.latest_checkpoint(out / "checkpoints")[0] == 288
     if algo == "sac":
@@ -81,12 +108,20 @@ def test_resume_after_interruption(tmp_path, algo):
 
 
 def test_overrides_and_schedules():
-    hp = tr.apply_overrides({"a": 1, "policy_kwargs": {"x": 1}},
-                            ["a=2.5", "policy_kwargs.log_std_init=-1", "b={c: [1, 2]}"])
+    hp = tr.apply_overrides(
+        {"a": 1, "policy_kwargs": {"x": 1}},
+        ["a=2.5", "policy_kwargs.log_std_init=-1", "b={c: [1, 2]}"],
+    )
     assert hp == {"a": 2.5, "policy_kwargs": {"x": 1, "log_std_init": -1}, "b": {"c": [1, 2]}}
     own, kw = tr.resolve_hyperparams(
-        {"n_envs": 4, "gamma_horizon": 2.0, "learning_rate": "lin_1e-3",
-         "policy_kwargs": {"activation_fn": "relu"}}, control_dt=0.1)
+        {
+            "n_envs": 4,
+            "gamma_horizon": 2.0,
+            "learning_rate": "lin_1e-3",
+            "policy_kwargs": {"activation_fn": "relu"},
+        },
+        control_dt=0.1,
+    )
     assert own == {"n_envs": 4, "gamma_horizon": 2.0}
     assert kw["gamma"] == pytest.approx(np.exp(-0.05))
     assert kw["learning_rate"](0.5) == pytest.approx(5e-4)
@@ -129,7 +164,10 @@ def test_reward_shaping_adds_squared_error_and_scales():
     plain = make_sb3_env("SphereRoll-v1", "step", 2, monitor=False, control_dt=0.1)
     shaped = tr.VecRewardScale(
         make_sb3_env("SphereRoll-v1", "step", 2, monitor=False, control_dt=0.1),
-        scale=3.0, squared_error_weight=50.0, control_dt=0.1)
+        scale=3.0,
+        squared_error_weight=50.0,
+        control_dt=0.1,
+    )
     for env in (plain, shaped):
         env.seed(0)
         env.reset()

@@ -32,13 +32,36 @@ def test_zoo_files_cover_both_envs_and_match_modules():
 
 def test_rl_zoo_trains_sac_on_sphereroll(tmp_path):
     cmd = [
-        sys.executable, "-m", "rl_zoo3.train", "--algo", "sac", "--env", "SphereRoll-v1",
-        "--gym-packages", "sphere_env", "--conf-file", "agents.zoo.sac", "-n", "200",
-        "--eval-freq", "-1", "--save-freq", "-1", "-f", str(tmp_path), "--seed", "0",
-        "--device", "cpu", "--hyperparams", "learning_starts:50", "batch_size:16",
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        "sac",
+        "--env",
+        "SphereRoll-v1",
+        "--gym-packages",
+        "sphere_env",
+        "--conf-file",
+        "agents.zoo.sac",
+        "-n",
+        "200",
+        "--eval-freq",
+        "-1",
+        "--save-freq",
+        "-1",
+        "-f",
+        str(tmp_path),
+        "--seed",
+        "0",
+        "--device",
+        "cpu",
+        "--hyperparams",
+        "learning_starts:50",
+        "batch_size:16",
     ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240,
-                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+    proc = subprocess.run(
+        cmd, capture_output=True, text=True, timeout=240, env={**os.environ, "OMP_NUM_THREADS": "1"}
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     run = tmp_path / "sac" / "SphereRoll-v1_1"
     assert (run / "SphereRoll-v1.zip").exists()

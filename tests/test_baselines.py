@@ -86,8 +86,12 @@ def test_pd_other_gains_follow_scipy_solution():
     kp, kv = 2.0, 0.8
     rec = _run("SphereRoll-v0", ComputedTorquePD(kp, kv), PAPER_STEP, 0.001, 6.0)
     sol = scipy.integrate.solve_ivp(
-        lambda _, z: [z[1], -kv * z[1] - kp * z[0]], (0, 6), [1.0, 0.0],
-        t_eval=rec["time"], rtol=1e-10, atol=1e-12,
+        lambda _, z: [z[1], -kv * z[1] - kp * z[0]],
+        (0, 6),
+        [1.0, 0.0],
+        t_eval=rec["time"],
+        rtol=1e-10,
+        atol=1e-12,
     )
     err = 1.0 - rec["position"][:, 1] / -R
     assert np.max(np.abs(err - sol.y[0])) < 3e-3
@@ -153,7 +157,7 @@ def test_singular_pendulum_gives_a_continuous_bounded_torque():
 
 
 def test_paper_controllers_run_away_on_the_corrected_model():
-    """MODEL_NOTES: on v1 the linearized theta is exact but the pendulum's internal dynamics
+    """docs/model.md: on v1 the linearized theta is exact but the pendulum's internal dynamics
     (d - b) dd delta = -mp g l delta are unstable (d - b < 0), so PD and fuzzy diverge."""
     m = AxisModel(None, "rolling")
     assert m.d - m.b < 0  # unstable zero dynamics
@@ -188,8 +192,9 @@ def test_lqr_gain_matches_python_control_and_an_independent_zoh():
             phi = scipy.linalg.expm(aug * dt)
             np.testing.assert_allclose(ctl.a_d, phi[:4, :4], atol=1e-10)
             np.testing.assert_allclose(ctl.b_d, phi[:4, 4:], atol=1e-10)
-            k, _, poles = control.dlqr(phi[:4, :4], phi[:4, 4:], np.diag(ctl.state_weights),
-                                       ctl.torque_weight)
+            k, _, poles = control.dlqr(
+                phi[:4, :4], phi[:4, 4:], np.diag(ctl.state_weights), ctl.torque_weight
+            )
             np.testing.assert_allclose(ctl.gain, np.ravel(k), rtol=1e-6)
             assert np.all(np.abs(poles) < 1)
 
@@ -216,7 +221,7 @@ def test_linearized_zeros_explain_the_internal_dynamics():
 def test_linearized_rolling_model_has_the_documented_eigenvalues():
     a_c, _, _ = AxisModel(None, "rolling").linearized()
     eig = np.sort_complex(np.linalg.eigvals(a_c))
-    np.testing.assert_allclose(np.abs(eig.imag).max(), 11.17, atol=0.01)  # MODEL_NOTES
+    np.testing.assert_allclose(np.abs(eig.imag).max(), 11.17, atol=0.01)  # docs/model.md
     np.testing.assert_allclose(eig.real, 0.0, atol=1e-6)  # a double zero (free rolling)
     assert np.sum(np.abs(eig) < 1e-6) == 2
 
@@ -277,7 +282,9 @@ def test_policies_work_with_sb3_evaluate_policy():
     for ctl, env_id in ((LQR(0.02), "SphereRoll-v1"), (FuzzyPD(), "SphereRoll-v0")):
         kwargs = dict(task=Step((0.2, 0.1)), control_dt=0.02, episode_time=2.0)
         rewards, lengths = evaluation.evaluate_policy(
-            ctl, Monitor(gym.make(env_id, **kwargs)), n_eval_episodes=2,
+            ctl,
+            Monitor(gym.make(env_id, **kwargs)),
+            n_eval_episodes=2,
             return_episode_rewards=True,
         )
         mine = rollout(gym.make(env_id, **kwargs), ctl, seed=0)
@@ -306,8 +313,9 @@ def test_mismatched_model_runs_stay_finite(plant, controller):
 
 
 def test_mismatched_lqr_still_settles():
-    rec = _run("SphereRoll-v1", LQR(0.01, params={"pendulum_mass": 2.4}), Step((0.2, 0.0)),
-               0.01, 5.0)
+    rec = _run(
+        "SphereRoll-v1", LQR(0.01, params={"pendulum_mass": 2.4}), Step((0.2, 0.0)), 0.01, 5.0
+    )
     assert rec["tracking_error"][-1] < 0.01
 
 

@@ -45,8 +45,12 @@ def symbolic_axis(model: str, axis: str):
             lag = (
                 sp.Rational(1, 2) * ms * (-r * dq1) ** 2
                 + sp.Rational(1, 2) * inertia_s * dq1**2
-                + sp.Rational(1, 2) * mp * ((-r * dq1 + length * sp.cos(rel) * (dq2 - dq1)) ** 2
-                                            + (length * sp.sin(rel) * (dq2 - dq1)) ** 2)
+                + sp.Rational(1, 2)
+                * mp
+                * (
+                    (-r * dq1 + length * sp.cos(rel) * (dq2 - dq1)) ** 2
+                    + (length * sp.sin(rel) * (dq2 - dq1)) ** 2
+                )
                 + sp.Rational(1, 2) * inertia_p * (dq2 - dq1) ** 2
                 + mp * g * length * sp.cos(rel)
             )
@@ -54,8 +58,12 @@ def symbolic_axis(model: str, axis: str):
             lag = (
                 sp.Rational(1, 2) * ms * (r * dq1) ** 2
                 + sp.Rational(1, 2) * inertia_s * dq1**2
-                + sp.Rational(1, 2) * mp * ((r * dq1 - length * sp.cos(rel) * (dq2 - dq1)) ** 2
-                                            + (length * sp.sin(rel) * (dq2 - dq1)) ** 2)
+                + sp.Rational(1, 2)
+                * mp
+                * (
+                    (r * dq1 - length * sp.cos(rel) * (dq2 - dq1)) ** 2
+                    + (length * sp.sin(rel) * (dq2 - dq1)) ** 2
+                )
                 + sp.Rational(1, 2) * inertia_p * (dq2 - dq1) ** 2
                 + mp * g * length * sp.cos(rel)
             )
@@ -81,9 +89,7 @@ def symbolic_axis(model: str, axis: str):
         forces = [sp.diff(power, dq1), sp.diff(power, dq2)]
     a1, a2, w1, w2, x1, x2 = sp.symbols("a1 a2 w1 w2 x1 x2")
     subs = {q1.diff(t, 2): a1, q2.diff(t, 2): a2}
-    eqs = [
-        (sp.diff(lag.diff(dq), t) - lag.diff(q)).subs(subs) for q, dq in ((q1, dq1), (q2, dq2))
-    ]
+    eqs = [(sp.diff(lag.diff(dq), t) - lag.diff(q)).subs(subs) for q, dq in ((q1, dq1), (q2, dq2))]
     plain = {dq1: w1, dq2: w2}
     eqs = [e.subs(plain).subs({q1: x1, q2: x2}) for e in eqs]
     mass = sp.Matrix(2, 2, lambda i, j: sp.diff(eqs[i], (a1, a2)[j]))
@@ -123,25 +129,30 @@ def test_matches_symbolic_derivation(model):
             m_fn, v_fn, q_fn = symbolic_axis(model, axis)
             i = block.start
             args = (q[i], q[i + 1], qd[i], qd[i + 1], torque[i // 2], *consts)
-            np.testing.assert_allclose(mass[block, block], np.array(m_fn(*args), float),
-                                       rtol=1e-12, atol=1e-14)
-            np.testing.assert_allclose(bias[block], np.array(v_fn(*args), float).ravel(),
-                                       rtol=1e-12, atol=1e-12)
-            np.testing.assert_allclose(forces[block], np.array(q_fn(*args), float).ravel(),
-                                       rtol=1e-12, atol=1e-14)
+            np.testing.assert_allclose(
+                mass[block, block], np.array(m_fn(*args), float), rtol=1e-12, atol=1e-14
+            )
+            np.testing.assert_allclose(
+                bias[block], np.array(v_fn(*args), float).ravel(), rtol=1e-12, atol=1e-12
+            )
+            np.testing.assert_allclose(
+                forces[block], np.array(q_fn(*args), float).ravel(), rtol=1e-12, atol=1e-14
+            )
         # the two axes do not couple: off-diagonal blocks are zero
         assert np.all(mass[:2, 2:] == 0) and np.all(mass[2:, :2] == 0)
 
 
 def test_rolling_model_locked_pendulum_inertia():
-    """Pendulum locked hanging: inertia about the contact point is A + d - 2b (MODEL_NOTES)."""
+    """Pendulum locked hanging: inertia about the contact point is A + d - 2b (docs/model.md)."""
     p = SphereParams()
     mass = mass_matrix(np.zeros(4), p, "rolling")
     # alpha is measured relative to the shell: locked means dalpha = 0, so Ek = 1/2 M11 dtheta^2
     locked = mass[0, 0]
     expected = (
-        p.sphere_inertia + p.sphere_mass * p.radius**2
-        + p.pendulum_inertia + p.pendulum_mass * (p.radius - p.pendulum_length) ** 2
+        p.sphere_inertia
+        + p.sphere_mass * p.radius**2
+        + p.pendulum_inertia
+        + p.pendulum_mass * (p.radius - p.pendulum_length) ** 2
     )
     assert locked == pytest.approx(expected, rel=1e-12)
     # the printed model puts the pendulum's mass above the contact point instead
@@ -158,8 +169,12 @@ def test_compiled_kernel_matches_linear_solve(model):
         torque = rng.uniform(-2.5, 2.5, 2)
         h = 1e-7
         nxt = rk4_step(state, torque, h, 1, model=model)
-        np.testing.assert_allclose((nxt[4:] - state[4:]) / h,
-                                   accelerations(state, torque, model=model), rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(
+            (nxt[4:] - state[4:]) / h,
+            accelerations(state, torque, model=model),
+            rtol=1e-5,
+            atol=1e-5,
+        )
 
 
 def _rhs(model, torque):
@@ -176,8 +191,9 @@ def test_control_step_matches_dop853(model):
         state = np.concatenate([rng.uniform(-1, 1, 4), rng.uniform(-2, 2, 4)])
         torque = rng.uniform(-2.5, 2.5, 2)
         ours = rk4_step(state, torque, 1e-3, 10, model=model)  # one 10 ms control step
-        ref = solve_ivp(_rhs(model, torque), (0, 0.01), state, method="DOP853",
-                        rtol=1e-12, atol=1e-12).y[:, -1]
+        ref = solve_ivp(
+            _rhs(model, torque), (0, 0.01), state, method="DOP853", rtol=1e-12, atol=1e-12
+        ).y[:, -1]
         np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-8)
 
 

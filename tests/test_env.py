@@ -39,6 +39,7 @@ def test_make_v0_does_not_warn():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         import sphere_env as _  # noqa: F401  (re-applies nothing; filters were set at import)
+
         warnings.filterwarnings("ignore", message=r".*SphereRoll-v0 is out of date.*")
         gym.make("SphereRoll-v0")
     assert not [w for w in caught if "SphereRoll" in str(w.message)]
@@ -71,8 +72,10 @@ def test_ground_mapping(model, sign_y):
     env = SphereRollEnv(model=model, task=Step((0.3, 0.2), start=(0.1, 0.2)))
     obs, info = env.reset(seed=0)
     r = env.params.radius
-    np.testing.assert_allclose(info["q"], [0.2 / (sign_y * r), 0.2 / (sign_y * r),
-                                           -0.1 / (sign_y * r), -0.1 / (sign_y * r)])
+    np.testing.assert_allclose(
+        info["q"],
+        [0.2 / (sign_y * r), 0.2 / (sign_y * r), -0.1 / (sign_y * r), -0.1 / (sign_y * r)],
+    )
     obs, info = env.reset(options={"initial_state": [0.5, 0.5, 0.25, 0.25, 1, 1, 2, 2]})
     np.testing.assert_allclose(info["position"], [-sign_y * r * 0.25, sign_y * r * 0.5])
     np.testing.assert_allclose(obs[Obs.VELOCITY], [-sign_y * r * 2, sign_y * r * 1], rtol=1e-6)
@@ -226,9 +229,16 @@ def test_bad_constructor_arguments(kwargs, match):
 
 @pytest.mark.parametrize(
     "field,value",
-    [("sphere_mass", 0.0), ("pendulum_mass", -2.0), ("radius", float("inf")),
-     ("pendulum_length", 0.2), ("pendulum_length", 0.3), ("gravity", float("nan")),
-     ("max_torque", 0.0), ("sphere_mass", "3")],
+    [
+        ("sphere_mass", 0.0),
+        ("pendulum_mass", -2.0),
+        ("radius", float("inf")),
+        ("pendulum_length", 0.2),
+        ("pendulum_length", 0.3),
+        ("gravity", float("nan")),
+        ("max_torque", 0.0),
+        ("sphere_mass", "3"),
+    ],
 )
 def test_bad_params(field, value):
     with pytest.raises(ValueError, match=field):
@@ -292,8 +302,11 @@ def test_bad_trajectories(factory, match):
 
 def test_trajectory_derivatives_are_consistent():
     """Velocity and acceleration of each path are the finite differences of its position."""
-    for traj in (Step((0.2, -0.1)), Line((0.1, 0.3), start=(1, 1)),
-                 Circle(1.2, 17.0, center=(0.5, -0.5), phase=0.3, clockwise=True)):
+    for traj in (
+        Step((0.2, -0.1)),
+        Line((0.1, 0.3), start=(1, 1)),
+        Circle(1.2, 17.0, center=(0.5, -0.5), phase=0.3, clockwise=True),
+    ):
         for t in (0.0, 1.3, 7.9):
             h = 1e-5
             (p_m, v_m, _), (_p, v, a), (p_p, v_p, _) = traj(t - h), traj(t), traj(t + h)
@@ -309,13 +322,16 @@ def test_radius_of_curvature_eq39():
     np.testing.assert_allclose(e[2] / e[0], 9.0)  # quadratic in the rolling speed
     # eq. (39) solves the torque balance of eqs. (35), (38) with phi = 0 and Omega = R dtheta / e;
     # the gyroscopic term enters (39) as +Is Omega dtheta (the sign printed just before (39) is
-    # the opposite one; (39) and MODEL_NOTES agree on this form)
+    # the opposite one; (39) and docs/model.md agree on this form)
     beta, td = 0.4, 2.0
     ms, mp, r, length, g, i_s = 3.0, 2.0, 0.2, 0.075, 9.81, p.sphere_inertia
     ee = sphere_env.radius_of_curvature(td, beta)
     omega = r * td / ee
-    t1 = mp * g * length * math.sin(beta) + mp * ee * omega**2 * length * math.cos(beta) \
+    t1 = (
+        mp * g * length * math.sin(beta)
+        + mp * ee * omega**2 * length * math.cos(beta)
         - r * (ms + mp) * ee * omega**2
+    )
     t2 = i_s * omega * td
     assert t1 == pytest.approx(t2, rel=1e-9)
     assert math.isinf(sphere_env.radius_of_curvature(1.0, 0.0))
@@ -330,8 +346,10 @@ def test_any_finite_action_keeps_output_in_bounds():
     finite = st.floats(-1e6, 1e6, allow_nan=False)
 
     @settings(max_examples=40, deadline=None)
-    @given(seed=st.integers(0, 2**31 - 1), actions=st.lists(st.tuples(finite, finite),
-                                                           min_size=1, max_size=30))
+    @given(
+        seed=st.integers(0, 2**31 - 1),
+        actions=st.lists(st.tuples(finite, finite), min_size=1, max_size=30),
+    )
     def check(seed, actions):
         obs, _ = env.reset(seed=seed)
         assert env.observation_space.contains(obs)

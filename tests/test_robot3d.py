@@ -18,20 +18,19 @@ mujoco = pytest.importorskip("mujoco")
 
 import sphere_env  # noqa: E402
 from sphere_env import Obs, SphereParams  # noqa: E402
-from sphere_env.task import OBS_HIGH  # noqa: E402
 from sphere_env.robot3d import SphereRoll3DEnv, build_model, state_to_mujoco  # noqa: E402
+from sphere_env.task import OBS_HIGH  # noqa: E402
 from sphere_env.trajectories import Circle, Line, Step  # noqa: E402
 
 HOLD = Step((0.0, 0.0))  # a reference that never moves: the runs below are open loop
-V1_INFO_KEYS = {"time", "q", "qd", "position", "reference", "tracking_error", "torque",
-                "nonfinite"}
+V1_INFO_KEYS = {"time", "q", "qd", "position", "reference", "tracking_error", "torque", "nonfinite"}
 
 
 def _pair(episode_time=5.0, control_dt=0.01, **kwargs):
-    env3 = SphereRoll3DEnv(task=HOLD, control_dt=control_dt, episode_time=episode_time,
-                           **kwargs)
-    env1 = gym.make("SphereRoll-v1", task=HOLD, control_dt=control_dt,
-                    episode_time=episode_time, **kwargs).unwrapped
+    env3 = SphereRoll3DEnv(task=HOLD, control_dt=control_dt, episode_time=episode_time, **kwargs)
+    env1 = gym.make(
+        "SphereRoll-v1", task=HOLD, control_dt=control_dt, episode_time=episode_time, **kwargs
+    ).unwrapped
     return env3, env1
 
 
@@ -66,8 +65,9 @@ def _actions(kind, axis=0, steps=500, dt=0.01):
 
 
 # -- the model --------------------------------------------------------------------------------
-@pytest.mark.parametrize("params", [SphereParams(), SphereParams(sphere_mass=1.5, radius=0.3,
-                                                                pendulum_length=0.12)])
+@pytest.mark.parametrize(
+    "params", [SphereParams(), SphereParams(sphere_mass=1.5, radius=0.3, pendulum_length=0.12)]
+)
 def test_model_masses_and_inertias_follow_params(params):
     model = build_model(params)
     shell, pend = model.body("shell"), model.body("pendulum")
@@ -133,10 +133,14 @@ def test_observation_and_extras_match_mujoco_kinematics():
         assert info["axle_tilt"] == pytest.approx(math.asin(axle[2]), abs=1e-12)
         u = (scratch.xipos[pend] - scratch.xpos[shell]) / length
         ang_x, ang_y = math.atan2(u[1], -u[2]), math.atan2(-u[0], math.hypot(u[1], u[2]))
-        np.testing.assert_allclose(obs[[Obs.SIN_ALPHA_REL, Obs.COS_ALPHA_REL]],
-                                   [math.sin(ang_x), math.cos(ang_x)], atol=1e-6)
-        np.testing.assert_allclose(obs[[Obs.SIN_BETA_REL, Obs.COS_BETA_REL]],
-                                   [math.sin(ang_y), math.cos(ang_y)], atol=1e-6)
+        np.testing.assert_allclose(
+            obs[[Obs.SIN_ALPHA_REL, Obs.COS_ALPHA_REL]],
+            [math.sin(ang_x), math.cos(ang_x)],
+            atol=1e-6,
+        )
+        np.testing.assert_allclose(
+            obs[[Obs.SIN_BETA_REL, Obs.COS_BETA_REL]], [math.sin(ang_y), math.cos(ang_y)], atol=1e-6
+        )
         # rates: velocity of the pendulum's centre of mass relative to the sphere's centre
         mujoco.mj_objectVelocity(model, scratch, mujoco.mjtObj.mjOBJ_BODY, pend, velocity, 0)
         omega = velocity[:3]
@@ -181,8 +185,9 @@ def test_energy_balance_and_no_slip_with_both_motors():
     """Motor work = change of total energy (1e-3 relative) over 5 s of 3D driving."""
     env = SphereRoll3DEnv(task=HOLD, episode_time=5.0)
     t = np.arange(500) * 0.01
-    actions = np.stack([0.15 * np.sin(2 * np.pi * 0.4 * t) + 0.05,
-                        0.1 * np.cos(2 * np.pi * 0.3 * t)], axis=1)
+    actions = np.stack(
+        [0.15 * np.sin(2 * np.pi * 0.4 * t) + 0.05, 0.1 * np.cos(2 * np.pi * 0.3 * t)], axis=1
+    )
     env.reset(seed=0, options={"trajectory": HOLD})
     energy0 = env.energy()
     _, _, infos, work = _open_loop(env, actions)
@@ -237,19 +242,19 @@ def _turn(beta, rate=4.0, seconds=6.0, dt=0.005):
         vel.append(info["qvel"][:2])
         side.append(info["pendulum_tilt"][1])
         slip = max(slip, info["slip_speed"])
-    vel = np.array(vel[len(vel) // 2:])
+    vel = np.array(vel[len(vel) // 2 :])
     speed = np.hypot(vel[:, 0], vel[:, 1])
     turned = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
     turned = turned[-1] - turned[0]
     distance = speed.sum() * dt
     radius = distance / turned if turned != 0.0 else math.inf
-    return radius, float(np.mean(side[len(side) // 2:])), float(speed.mean()), slip, turned
+    return radius, float(np.mean(side[len(side) // 2 :])), float(speed.mean()), slip, turned
 
 
 def test_turning_with_tilted_pendulum_is_mirror_symmetric():
     """What physics guarantees: a mirrored tilt turns the mirrored way, no tilt no turn.
 
-    The radius against eq. (39) is measured and reported by ``python -m sphere_env.validate``
+    The radius against eq. (39) is measured and reported by ``python -m studies.validate``
     (within a few % when beta is the pendulum's tilt from the vertical).
     """
     r_pos, side_pos, speed_pos, slip_pos, turned = _turn(0.3)
@@ -294,8 +299,9 @@ def test_pickle_round_trip_continues_identically():
         env.step(np.array([0.4, -0.2]))
     clone = pickle.loads(pickle.dumps(env))
     for _ in range(10):
-        np.testing.assert_array_equal(env.step(np.array([0.1, 0.3]))[0],
-                                      clone.step(np.array([0.1, 0.3]))[0])
+        np.testing.assert_array_equal(
+            env.step(np.array([0.1, 0.3]))[0], clone.step(np.array([0.1, 0.3]))[0]
+        )
 
 
 def test_reward_formula_and_saturation():
@@ -306,7 +312,8 @@ def test_reward_formula_and_saturation():
     expected = -0.01 * (2.0 * info["tracking_error"] + 0.5 * (1.0 + 0.25))
     assert reward == pytest.approx(expected, rel=1e-12)
     assert info["tracking_error"] == pytest.approx(
-        np.hypot(*(info["reference"] - info["position"])), rel=1e-12)
+        np.hypot(*(info["reference"] - info["position"])), rel=1e-12
+    )
 
 
 def test_control_period_is_whole_mujoco_steps():
@@ -375,9 +382,11 @@ def test_diverging_simulation_terminates_with_last_finite_state(torque, tmp_path
 
 def test_custom_callable_trajectory():
     def figure_eight(t):
-        return (np.array([0.5 * math.sin(t), 0.25 * math.sin(2 * t)]),
-                np.array([0.5 * math.cos(t), 0.5 * math.cos(2 * t)]),
-                np.array([-0.5 * math.sin(t), -1.0 * math.sin(2 * t)]))
+        return (
+            np.array([0.5 * math.sin(t), 0.25 * math.sin(2 * t)]),
+            np.array([0.5 * math.cos(t), 0.5 * math.cos(2 * t)]),
+            np.array([-0.5 * math.sin(t), -1.0 * math.sin(2 * t)]),
+        )
 
     env = SphereRoll3DEnv(task=figure_eight, episode_time=0.2)
     obs, info = env.reset(seed=0)

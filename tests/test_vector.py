@@ -45,8 +45,9 @@ def test_vector_matches_single_through_autoreset(env_id, parallel, noise):
     kwargs = {"observation_noise": noise}
     if parallel:  # the threaded kernel, forced even for 3 envs
         model = "paper" if env_id.endswith("v0") else "rolling"
-        venv = SphereRollVectorEnv(num_envs=n, task="circle", episode_time=0.05, model=model,
-                                   parallel=True, **kwargs)
+        venv = SphereRollVectorEnv(
+            num_envs=n, task="circle", episode_time=0.05, model=model, parallel=True, **kwargs
+        )
     else:
         venv = gym.make_vec(env_id, num_envs=n, task="circle", episode_time=0.05, **kwargs)
     obs, _ = venv.reset(seed=seed)
@@ -59,8 +60,9 @@ def test_vector_matches_single_through_autoreset(env_id, parallel, noise):
     v_obs, v_rew, v_done = np.array(v_obs), np.array(v_rew), np.array(v_done)
     assert v_done.any()  # the run went through episode ends
     for i in range(n):
-        s_obs, s_rew, s_done = _run_single(env_id, seed + i, actions[:, i], 0.05, "circle",
-                                           **kwargs)
+        s_obs, s_rew, s_done = _run_single(
+            env_id, seed + i, actions[:, i], 0.05, "circle", **kwargs
+        )
         np.testing.assert_array_equal(v_obs[:, i], s_obs)
         np.testing.assert_array_equal(v_rew[:, i], s_rew)
         np.testing.assert_array_equal(v_done[:, i], s_done)
@@ -96,8 +98,11 @@ def test_vector_infos_and_bad_actions():
 
 def test_vector_custom_callable_paths():
     def slow_arc(t):
-        return (np.array([math.sin(0.1 * t), 0.0]), np.array([0.1 * math.cos(0.1 * t), 0.0]),
-                np.array([-0.01 * math.sin(0.1 * t), 0.0]))
+        return (
+            np.array([math.sin(0.1 * t), 0.0]),
+            np.array([0.1 * math.cos(0.1 * t), 0.0]),
+            np.array([-0.01 * math.sin(0.1 * t), 0.0]),
+        )
 
     venv = SphereRollVectorEnv(num_envs=2, task=slow_arc)
     single = SphereRollEnv(task=slow_arc)
@@ -112,8 +117,12 @@ def test_vector_custom_callable_paths():
 
 @pytest.mark.parametrize(
     "kwargs,match",
-    [({"num_envs": 0}, "num_envs"), ({"task": "zigzag"}, "task"),
-     ({"control_dt": 0.0123}, "whole multiple"), ({"render_mode": "human"}, "render_mode")],
+    [
+        ({"num_envs": 0}, "num_envs"),
+        ({"task": "zigzag"}, "task"),
+        ({"control_dt": 0.0123}, "whole multiple"),
+        ({"render_mode": "human"}, "render_mode"),
+    ],
 )
 def test_vector_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):

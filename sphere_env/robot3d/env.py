@@ -47,8 +47,6 @@ __all__ = ["SphereRoll3DEnv"]
 _SETTLE_TIME = 0.5
 
 
-
-
 class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
     r"""The full 3D spherical rolling robot in MuJoCo, with SphereRoll-v1's interface.
 
@@ -61,7 +59,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
     without slip, see :data:`CONTACT`). Both rolling axes interact here: rolling sideways
     tilts the axle, and rolling forward on a tilted axle turns the robot. The decoupled models
     (SphereRoll-v0, -v1) neglect exactly this, and this env is the reference they are judged
-    against (``python -m sphere_env.validate``).
+    against (``python -m studies.validate``).
 
     Tasks, trajectory objects, reset options, actions, observation layout, reward and ``info``
     keys are those of SphereRoll-v1, so every policy runs on it unchanged.
@@ -154,8 +152,9 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
-    def __init__(self, *, render_mode: str | None = None, width: int = 480, height: int = 360,
-                 **kwargs: Any):
+    def __init__(
+        self, *, render_mode: str | None = None, width: int = 480, height: int = 360, **kwargs: Any
+    ):
         self.model = "rolling"
         self.config = EnvConfig.from_kwargs(**kwargs)
         render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
@@ -207,8 +206,11 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
         super().reset(seed=seed)
         options = check_reset_options(options)
         traj, state, _path, _custom = episode_setup(
-            self.task, options.get("trajectory"), options.get("initial_state"),
-            self.np_random, self._k,
+            self.task,
+            options.get("trajectory"),
+            options.get("initial_state"),
+            self.np_random,
+            self._k,
         )
         qpos, qvel = state_to_mujoco(state, self.params, self.contact_height)
         # Everything validated: only now change the env.
@@ -266,8 +268,15 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
     def _observe(self, act_sq: float) -> float:
         data = self.mj_data
         return observe3d(
-            data.qpos, data.qvel, self._ref, self.params.radius, act_sq, self._weights,
-            self.control_dt, self._obs, self._aux,
+            data.qpos,
+            data.qvel,
+            self._ref,
+            self.params.radius,
+            act_sq,
+            self._weights,
+            self.control_dt,
+            self._obs,
+            self._aux,
         )
 
     def _warning_count(self) -> int:
@@ -285,7 +294,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
             "time": self._steps * self.control_dt,
             "q": state[:4],
             "qd": state[4:],
-            "position": aux[AUX_X:AUX_Y + 1].copy(),
+            "position": aux[AUX_X : AUX_Y + 1].copy(),
             "reference": self._ref[:2].copy(),
             "tracking_error": float(aux[AUX_ERR]),
             "torque": self._torque.copy(),
@@ -294,7 +303,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
             "axle_tilt": float(aux[AUX_TILT]),
             "slip_speed": float(aux[AUX_SLIP]),
             "yaw_rate": float(aux[AUX_YAW_RATE]),
-            "pendulum_tilt": aux[AUX_TILT_FORWARD:AUX_TILT_SIDE + 1].copy(),
+            "pendulum_tilt": aux[AUX_TILT_FORWARD : AUX_TILT_SIDE + 1].copy(),
             "qpos": data.qpos.copy(),
             "qvel": data.qvel.copy(),
         }
@@ -311,10 +320,18 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
         radius = self.params.radius
         theta, phi = aux[AUX_Y] / radius, -aux[AUX_X] / radius
         dtheta, dphi = aux[AUX_VY] / radius, -aux[AUX_VX] / radius
-        return np.array([
-            theta, theta + aux[AUX_ANG_X], phi, phi + aux[AUX_ANG_Y],
-            dtheta, dtheta + aux[AUX_RATE_X], dphi, dphi + aux[AUX_RATE_Y],
-        ])
+        return np.array(
+            [
+                theta,
+                theta + aux[AUX_ANG_X],
+                phi,
+                phi + aux[AUX_ANG_Y],
+                dtheta,
+                dtheta + aux[AUX_RATE_X],
+                dphi,
+                dphi + aux[AUX_RATE_Y],
+            ]
+        )
 
     @property
     def time(self) -> float:
@@ -334,7 +351,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
         The motor work over a control step is ``info["torque"] @ (change of these)``, since
         the torque is held constant over the step.
         """
-        return self.mj_data.qpos[QPOS_ALPHA:QPOS_BETA + 1].copy()
+        return self.mj_data.qpos[QPOS_ALPHA : QPOS_BETA + 1].copy()
 
     def energy(self) -> float:
         """Total mechanical energy (kinetic + gravitational potential) of the robot, J."""

@@ -39,6 +39,7 @@ CONTACT = {
 #: errors by under 0.1 %.
 PENDULUM_AXIAL_INERTIA_RATIO = 0.01
 
+
 def build_mjcf(params: SphereParams | dict | None = None, physics_dt: float = 0.001) -> str:
     """MJCF text of the robot for ``params`` and the integrator time step ``physics_dt`` (s).
 
@@ -69,8 +70,8 @@ def build_mjcf(params: SphereParams | dict | None = None, physics_dt: float = 0.
     rod = 0.04 * radius
     return f"""<mujoco model="sphereroll3d">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{dt!r}" integrator="RK4" gravity="0 0 {-p.gravity!r}" cone="{c['cone']}"
-          impratio="{c['impratio']}" noslip_iterations="{c['noslip_iterations']}">
+  <option timestep="{dt!r}" integrator="RK4" gravity="0 0 {-p.gravity!r}" cone="{c["cone"]}"
+          impratio="{c["impratio"]}" noslip_iterations="{c["noslip_iterations"]}">
     <flag energy="enable"/>
   </option>
   <visual>

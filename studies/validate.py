@@ -1,6 +1,6 @@
 """How accurate is the decoupled model? SphereRoll-v0 and -v1 against the 3D MuJoCo robot.
 
-Run ``python -m sphere_env.validate --out DIR`` (default ``docs/validation``). It writes
+Run ``python -m studies.validate --out DIR`` (default ``docs/validation``). It writes
 
 - ``straight_line.csv``: one-torque runs from rest (the validation tests' cases): largest
   position and pendulum-angle differences of v1 and v0 from the 3D robot, slip and energy
@@ -9,8 +9,8 @@ Run ``python -m sphere_env.validate --out DIR`` (default ``docs/validation``). I
   error of v1 and v0 after ``--time`` s, and the 3D robot's turn;
 - ``turning_radius.csv``: steady turns with the pendulum held tilted sideways, measured
   radius against eq. (39);
-- ``controllers.csv``: the classical baselines (if the ``baselines`` package is importable)
-  on the model they were designed on and on the 3D robot;
+- ``controllers.csv``: the classical baselines on the model they were designed on and on the
+  3D robot;
 - ``validation.md``: all three as markdown tables, and ``decoupling.png``: the figure.
 
 Every run applies the same torques to all three models, held over 10 ms control periods, and
@@ -22,19 +22,21 @@ Needs the ``[mujoco]`` and ``[plot]`` extras.
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 from collections.abc import Sequence
 
 import numpy as np
 
-from .analysis import radius_of_curvature
-from .dynamics import ground_velocity
-from .params import SphereParams
-from .robot3d import SphereRoll3DEnv
-from .sphere_roll import SphereRollEnv
-from .trajectories import Step
+import baselines
+from sphere_env.analysis import radius_of_curvature
+from sphere_env.dynamics import GROUND_SIGNS, ground_velocity
+from sphere_env.params import SphereParams
+from sphere_env.robot3d import SphereRoll3DEnv
+from sphere_env.sphere_roll import SphereRollEnv
+from sphere_env.trajectories import PAPER_CIRCLE, Step
+
+from . import plotting, reports
 
 __all__ = ["straight_line_study", "decoupling_study", "turning_radius_study", "main"]
 
@@ -42,7 +44,7 @@ CONTROL_DT = 0.01
 HOLD = Step((0.0, 0.0))  # the runs are open loop; the reference is not used
 #: Rolling speeds (m/s) of the sweep; 0 means "from rest, driven by DRIVE_TORQUE".
 SPEEDS = (0.0, 0.25, 0.5, 1.0)
-DRIVE_TORQUE = 0.3  # N m, tau_x of the from-rest rows (as in MODEL_NOTES)
+DRIVE_TORQUE = 0.3  # N m, tau_x of the from-rest rows (as in docs/model.md)
 TURN_TORQUES = (0.0, 0.02, 0.05, 0.1, 0.2)  # N m, tau_y
 
 
@@ -53,7 +55,7 @@ def _wrap(angle):
 def _decoupled_state(model: str, velocity, radius: float) -> np.ndarray:
     """At the origin, pendulum hanging, rolling with ground ``velocity`` in ``model``'s map."""
     vx, vy = velocity
-    gx, gy = (1.0, -1.0) if model == "paper" else (-1.0, 1.0)
+    gx, gy = GROUND_SIGNS[model]
     dtheta, dphi = vy / (gy * radius), vx / (gx * radius)
     return np.array([0.0, 0.0, 0.0, 0.0, dtheta, dtheta, dphi, dphi])
 
@@ -86,16 +88,23 @@ def _run(env, state, torques: np.ndarray) -> dict[str, np.ndarray]:
         pend.append((q[1] - q[0], q[3] - q[2]))
     out = {"position": np.array(pos), "velocity": np.array(vel), "pendulum": np.array(pend)}
     if is_3d:
-        out.update(slip=np.array(slip), heading=np.array(heading), tilt=np.array(tilt),
-                   energy_residual=np.array(env.energy() - energy0 - work),
-                   work=np.array(work))
+        out.update(
+            slip=np.array(slip),
+            heading=np.array(heading),
+            tilt=np.array(tilt),
+            energy_residual=np.array(env.energy() - energy0 - work),
+            work=np.array(work),
+        )
     return out
 
 
 def _envs(params: SphereParams, seconds: float):
     kwargs = {"task": HOLD, "control_dt": CONTROL_DT, "episode_time": seconds, "params": params}
-    return (SphereRoll3DEnv(**kwargs), SphereRollEnv(model="rolling", **kwargs),
-            SphereRollEnv(model="paper", **kwargs))
+    return (
+        SphereRoll3DEnv(**kwargs),
+        SphereRollEnv(model="rolling", **kwargs),
+        SphereRollEnv(model="paper", **kwargs),
+    )
 
 
 def straight_line_study(params: SphereParams | None = None, seconds: float = 5.0):
@@ -106,28 +115,35 @@ def straight_line_study(params: SphereParams | None = None, seconds: float = 5.0
     t = np.arange(steps) * CONTROL_DT
     rows = []
     for axis, name in ((0, "tau_x"), (1, "tau_y")):
-        for kind, signal in (("constant 0.3 N m", np.full(steps, 0.3)),
-                             ("0.75 sin(pi t) N m", 0.75 * np.sin(math.pi * t))):
+        for kind, signal in (
+            ("constant 0.3 N m", np.full(steps, 0.3)),
+            ("0.75 sin(pi t) N m", 0.75 * np.sin(math.pi * t)),
+        ):
             torques = np.zeros((steps, 2))
             torques[:, axis] = signal
             rest = np.zeros(8)
             r3, r1, r0 = (_run(env, rest, torques) for env in (env3, env1, env0))
-            rows.append({
-                "torque": f"{name} {kind}",
-                "distance_m": float(np.abs(r3["position"][-1]).max()),
-                "v1_position_err_m": float(np.abs(r1["position"] - r3["position"]).max()),
-                "v1_angle_err_rad": float(np.abs(r1["pendulum"] - r3["pendulum"]).max()),
-                "v0_position_err_m": float(np.abs(r0["position"] - r3["position"]).max()),
-                "v0_angle_err_rad": float(np.abs(r0["pendulum"] - r3["pendulum"]).max()),
-                "max_slip_m_s": float(r3["slip"].max()),
-                "energy_residual_rel": float(abs(r3["energy_residual"]) / abs(r3["work"])),
-            })
+            rows.append(
+                {
+                    "torque": f"{name} {kind}",
+                    "distance_m": float(np.abs(r3["position"][-1]).max()),
+                    "v1_position_err_m": float(np.abs(r1["position"] - r3["position"]).max()),
+                    "v1_angle_err_rad": float(np.abs(r1["pendulum"] - r3["pendulum"]).max()),
+                    "v0_position_err_m": float(np.abs(r0["position"] - r3["position"]).max()),
+                    "v0_angle_err_rad": float(np.abs(r0["pendulum"] - r3["pendulum"]).max()),
+                    "max_slip_m_s": float(r3["slip"].max()),
+                    "energy_residual_rel": float(abs(r3["energy_residual"]) / abs(r3["work"])),
+                }
+            )
     return rows
 
 
-def decoupling_study(params: SphereParams | None = None, seconds: float = 3.0,
-                     speeds: Sequence[float] = SPEEDS,
-                     turn_torques: Sequence[float] = TURN_TORQUES):
+def decoupling_study(
+    params: SphereParams | None = None,
+    seconds: float = 3.0,
+    speeds: Sequence[float] = SPEEDS,
+    turn_torques: Sequence[float] = TURN_TORQUES,
+):
     """Rolling along +y at each speed (or driven from rest) with a constant turning torque."""
     params = params or SphereParams()
     env3, env1, env0 = _envs(params, seconds)
@@ -163,16 +179,20 @@ def decoupling_study(params: SphereParams | None = None, seconds: float = 3.0,
                 direction = math.atan2(vel3[1], vel3[0])
                 vel = r["velocity"][-1]
                 row[f"{name}_heading_err_deg"] = math.degrees(
-                    float(_wrap(math.atan2(vel[1], vel[0]) - direction)))
+                    float(_wrap(math.atan2(vel[1], vel[0]) - direction))
+                )
             rows.append(row)
             paths[(speed, tau_y)] = {k: v["position"] for k, v in runs.items()}
     return rows, paths
 
 
-def turning_radius_study(params: SphereParams | None = None,
-                         rates: Sequence[float] = (2.0, 4.0),
-                         tilts: Sequence[float] = (0.1, 0.3, 0.6), seconds: float = 10.0,
-                         control_dt: float = 0.005):
+def turning_radius_study(
+    params: SphereParams | None = None,
+    rates: Sequence[float] = (2.0, 4.0),
+    tilts: Sequence[float] = (0.1, 0.3, 0.6),
+    seconds: float = 10.0,
+    control_dt: float = 0.005,
+):
     """Steady turns: roll at ``rate`` and hold the pendulum tilted sideways by ``tilt``.
 
     ``tau_x = 0``; ``tau_y`` is a PD law (gravity feed-forward ``mp g l sin(tilt)`` plus
@@ -183,14 +203,14 @@ def turning_radius_study(params: SphereParams | None = None,
     """
     params = params or SphereParams()
     mgl = params.pendulum_mass * params.gravity * params.pendulum_length
-    env = SphereRoll3DEnv(task=HOLD, control_dt=control_dt, episode_time=seconds,
-                          params=params)
+    env = SphereRoll3DEnv(task=HOLD, control_dt=control_dt, episode_time=seconds, params=params)
     rows = []
     steps = round(seconds / control_dt)
     for rate in rates:
         for tilt in tilts:
-            _, info = env.reset(options={"trajectory": HOLD,
-                                         "initial_state": [0, 0, 0, 0, rate, rate, 0, 0]})
+            _, info = env.reset(
+                options={"trajectory": HOLD, "initial_state": [0, 0, 0, 0, rate, rate, 0, 0]}
+            )
             vel, side, hinge, axle = [], [], [], []
             for _ in range(steps):
                 tau = mgl * math.sin(tilt) + 5.0 * (tilt - info["pendulum_tilt"][1])
@@ -209,19 +229,24 @@ def turning_radius_study(params: SphereParams | None = None,
             radius = speed.sum() * control_dt / (turned[-1] - turned[0])
             held = float(np.mean(side[half:]))
             predicted = float(radius_of_curvature(speed.mean() / params.radius, held, params))
-            rows.append({
-                "rate_rad_s": rate,
-                "tilt_target_rad": tilt,
-                "tilt_held_rad": held,
-                "hinge_beta_rad": float(np.mean(hinge[half:])),
-                "axle_tilt_rad": float(np.mean(axle[half:])),
-                "speed_m_s": float(speed.mean()),
-                "radius_3d_m": float(radius),
-                "radius_eq39_m": predicted,
-                "ratio": float(radius / predicted),
-                "radius_eq39_hinge_m": float(radius_of_curvature(
-                    speed.mean() / params.radius, np.mean(hinge[half:]), params)),
-            })
+            rows.append(
+                {
+                    "rate_rad_s": rate,
+                    "tilt_target_rad": tilt,
+                    "tilt_held_rad": held,
+                    "hinge_beta_rad": float(np.mean(hinge[half:])),
+                    "axle_tilt_rad": float(np.mean(axle[half:])),
+                    "speed_m_s": float(speed.mean()),
+                    "radius_3d_m": float(radius),
+                    "radius_eq39_m": predicted,
+                    "ratio": float(radius / predicted),
+                    "radius_eq39_hinge_m": float(
+                        radius_of_curvature(
+                            speed.mean() / params.radius, np.mean(hinge[half:]), params
+                        )
+                    ),
+                }
+            )
     return rows
 
 
@@ -231,71 +256,66 @@ def controller_study(params: SphereParams | None = None):
     Each controller runs on the decoupled env of the model it was designed on, on
     SphereRoll-v1 and on SphereRoll3D-v0, through ``baselines.rollout``, on two paths that use
     both axes: a diagonal step to (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m,
-    period 20 s, started at rest on it). Returns ``[]`` if the ``baselines`` package is not
-    importable.
+    period 20 s, started at rest on it).
     """
-    try:
-        import baselines
-    except ImportError:
-        return []
-    from .trajectories import Circle
-
     params = params or SphereParams()
     controllers = [
-        ("LQR (rolling model)", "rolling", lambda: baselines.LQR(control_dt=CONTROL_DT,
-                                                                 params=params)),
-        ("computed-torque PD (printed model)", "paper",
-         lambda: baselines.ComputedTorquePD(params=params, model="paper")),
-        ("fuzzy PD (printed model)", "paper",
-         lambda: baselines.FuzzyPD(params=params, model="paper")),
+        (
+            "LQR (rolling model)",
+            "rolling",
+            lambda: baselines.LQR(control_dt=CONTROL_DT, params=params),
+        ),
+        (
+            "computed-torque PD (printed model)",
+            "paper",
+            lambda: baselines.ComputedTorquePD(params=params, model="paper"),
+        ),
+        (
+            "fuzzy PD (printed model)",
+            "paper",
+            lambda: baselines.FuzzyPD(params=params, model="paper"),
+        ),
     ]
-    tasks = [("step to (0.2, 0.2) m, 10 s", Step((0.2, 0.2)), 10.0),
-             ("circle r 1 m, T 20 s", Circle(1.0, 20.0, center=(-1.0, 0.0)), 20.0)]
+    tasks = [
+        ("step to (0.2, 0.2) m, 10 s", Step((0.2, 0.2)), 10.0),
+        ("circle r 1 m, T 20 s", PAPER_CIRCLE, 20.0),
+    ]
     rows = []
     for label, model, make in controllers:
         for task_label, task, seconds in tasks:
             row = {"controller": label, "task": task_label}
-            kwargs = {"task": task, "control_dt": CONTROL_DT, "episode_time": seconds,
-                      "params": params}
-            envs = {"design": SphereRollEnv(model=model, **kwargs),
-                    "v1": SphereRollEnv(model="rolling", **kwargs),
-                    "3d": SphereRoll3DEnv(**kwargs)}
+            kwargs = {
+                "task": task,
+                "control_dt": CONTROL_DT,
+                "episode_time": seconds,
+                "params": params,
+            }
+            envs = {
+                "design": SphereRollEnv(model=model, **kwargs),
+                "v1": SphereRollEnv(model="rolling", **kwargs),
+                "3d": SphereRoll3DEnv(**kwargs),
+            }
             for name, env in envs.items():
                 rec = baselines.rollout(env, make(), seed=0)
                 metrics = baselines.tracking_metrics(rec["position"], rec["reference"])
                 row[f"{name}_rms_m"] = metrics["rms_error"]
                 row[f"{name}_final_m"] = float(rec["tracking_error"][-1])
-                row[f"{name}_end"] = (f"unstable, ended at {rec['time'][-1]:.2f} s"
-                                      if bool(rec["nonfinite"]) else "ran to the end")
+                row[f"{name}_end"] = (
+                    f"unstable, ended at {rec['time'][-1]:.2f} s"
+                    if bool(rec["nonfinite"])
+                    else "ran to the end"
+                )
             rows.append(row)
     return rows
 
 
-def _write_csv(path: str, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def _fmt(value) -> str:
-    if isinstance(value, str):
-        return value
-    if value == 0.0:
-        return "0"
-    if abs(value) < 1e-3 or abs(value) >= 1e4:
-        return f"{value:.1e}"
-    return f"{value:.3g}"
-
-
 def markdown_table(rows: list[dict], columns: dict[str, str]) -> str:
     """A markdown table of ``rows`` with ``columns`` mapping keys to headers."""
-    lines = ["| " + " | ".join(columns.values()) + " |",
-             "|" + "|".join("---" for _ in columns) + "|"]
-    for row in rows:
-        cells = (f"{row[key]:.4f}" if key == "ratio" else _fmt(row[key]) for key in columns)
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    return reports.markdown_table(
+        rows,
+        columns,
+        lambda key, value: f"{value:.4f}" if key == "ratio" else reports.fmt_sig(value),
+    )
 
 
 STRAIGHT_COLUMNS = {
@@ -343,22 +363,23 @@ TURNING_COLUMNS = {
 
 def plot(decoupling_rows, paths, path: str, seconds: float) -> None:
     """The figure: errors against turning torque per speed, and example paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    fig, axes = plotting.figure(1, 3, figsize=(15, 4.4))
     starts = list(dict.fromkeys(r["start"] for r in decoupling_rows))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = plotting.cycle_colors()
     for i, label in enumerate(starts):
         rows = [r for r in decoupling_rows if r["start"] == label]
         tau = [r["tau_y_Nm"] for r in rows]
         for name, style in (("v1", "-o"), ("v0", "--x")):
-            axes[0].plot(tau, [max(r[f"{name}_position_err_m"], 1e-7) for r in rows], style,
-                         color=colors[i], label=f"{name}, {label}")
-            axes[1].plot(tau, [abs(r[f"{name}_heading_err_deg"]) for r in rows], style,
-                         color=colors[i])
+            axes[0].plot(
+                tau,
+                [max(r[f"{name}_position_err_m"], 1e-7) for r in rows],
+                style,
+                color=colors[i],
+                label=f"{name}, {label}",
+            )
+            axes[1].plot(
+                tau, [abs(r[f"{name}_heading_err_deg"]) for r in rows], style, color=colors[i]
+            )
     axes[0].set_yscale("log")
     axes[0].set_xlabel("turning torque tau_y (N m)")
     axes[0].set_ylabel(f"position error after {seconds:g} s (m)")
@@ -379,18 +400,23 @@ def plot(decoupling_rows, paths, path: str, seconds: float) -> None:
     axes[2].legend()
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plotting.save(fig, path)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sphere_env.validate", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", default=os.path.join("docs", "validation"),
-                        help="output directory (default docs/validation)")
-    parser.add_argument("--time", type=float, default=3.0,
-                        help="duration of the decoupling runs, s (default 3)")
+    parser = argparse.ArgumentParser(
+        prog="python -m studies.validate",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--out",
+        default=os.path.join("docs", "validation"),
+        help="output directory (default docs/validation)",
+    )
+    parser.add_argument(
+        "--time", type=float, default=3.0, help="duration of the decoupling runs, s (default 3)"
+    )
     args = parser.parse_args(argv)
     if not (math.isfinite(args.time) and 0.0 < args.time <= 60.0):
         parser.error(f"--time must be in (0, 60] s, got {args.time}")
@@ -414,26 +440,32 @@ def _study(args) -> int:
     decoupling, paths = decoupling_study(seconds=args.time)
     turning = turning_radius_study()
     controllers = controller_study()
-    _write_csv(os.path.join(args.out, "straight_line.csv"), straight)
-    _write_csv(os.path.join(args.out, "decoupling.csv"), decoupling)
-    _write_csv(os.path.join(args.out, "turning_radius.csv"), turning)
-    if controllers:
-        _write_csv(os.path.join(args.out, "controllers.csv"), controllers)
+    for name, rows in (
+        ("straight_line", straight),
+        ("decoupling", decoupling),
+        ("turning_radius", turning),
+        ("controllers", controllers),
+    ):
+        reports.write_csv(os.path.join(args.out, f"{name}.csv"), rows)
     plot(decoupling, paths, os.path.join(args.out, "decoupling.png"), args.time)
-    text = "\n\n".join([
-        "# Decoupled models against the 3D MuJoCo robot",
-        "Generated by `python -m sphere_env.validate`. Same torques for all three models, "
-        "held over 10 ms; same start on the ground.",
-        "## Straight-line driving (one torque, from rest, 5 s; largest differences)",
-        markdown_table(straight, STRAIGHT_COLUMNS),
-        f"## Turning torque on a rolling robot (after {args.time:g} s; rolling along +y)",
-        markdown_table(decoupling, DECOUPLING_COLUMNS),
-        "## Steady turns with the pendulum tilted sideways, against eq. (39)",
-        markdown_table(turning, TURNING_COLUMNS),
-    ] + ([
-        "## Classical controllers on their design model and on the 3D robot",
-        markdown_table(controllers, CONTROLLER_COLUMNS),
-    ] if controllers else [])) + "\n"
+    text = (
+        "\n\n".join(
+            [
+                "# Decoupled models against the 3D MuJoCo robot",
+                "Generated by `python -m studies.validate`. Same torques for all three models, "
+                "held over 10 ms; same start on the ground.",
+                "## Straight-line driving (one torque, from rest, 5 s; largest differences)",
+                markdown_table(straight, STRAIGHT_COLUMNS),
+                f"## Turning torque on a rolling robot (after {args.time:g} s; rolling along +y)",
+                markdown_table(decoupling, DECOUPLING_COLUMNS),
+                "## Steady turns with the pendulum tilted sideways, against eq. (39)",
+                markdown_table(turning, TURNING_COLUMNS),
+                "## Classical controllers on their design model and on the 3D robot",
+                markdown_table(controllers, CONTROLLER_COLUMNS),
+            ]
+        )
+        + "\n"
+    )
     with open(os.path.join(args.out, "validation.md"), "w") as handle:
         handle.write(text)
     print(text)

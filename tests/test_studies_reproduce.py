@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from baselines import reproduce
+from studies import reproduce
 
 pytest.importorskip("matplotlib")
 

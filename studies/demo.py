@@ -1,4 +1,4 @@
-"""A short demo rollout: ``python -m sphere_env.demo``.
+"""A short demo rollout: ``python -m studies.demo``.
 
 Drives SphereRoll-v0 (the paper's model) around the paper's circle (radius 1 m, period 20 s)
 with a crude proportional-derivative rule on the observation and prints the tracking error.
@@ -15,16 +15,17 @@ import numpy as np
 
 import sphere_env  # noqa: F401
 from sphere_env import Obs
-from sphere_env.trajectories import Circle
+from sphere_env.trajectories import PAPER_CIRCLE
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description="Roll SphereRoll once and print the error.")
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m studies.demo", description="Roll SphereRoll once and print the error."
+    )
     parser.add_argument("--env", default="SphereRoll-v0", choices=["SphereRoll-v0"])
     parser.add_argument("--control-dt", type=float, default=0.01)
-    args = parser.parse_args()
-    env = gym.make(args.env, task=Circle(1.0, 20.0, center=(-1.0, 0.0)),
-                   control_dt=args.control_dt)
+    args = parser.parse_args(argv)
+    env = gym.make(args.env, task=PAPER_CIRCLE, control_dt=args.control_dt)
     obs, info = env.reset(seed=0)
     errors = []
     done = False
@@ -38,7 +39,8 @@ def main() -> None:
     errors = np.array(errors)
     print(f"{args.env}: {len(errors)} steps of {args.control_dt} s on a 1 m circle")
     print(f"tracking error: RMS {np.sqrt(np.mean(errors**2)):.3f} m, max {errors.max():.3f} m")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

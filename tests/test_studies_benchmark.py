@@ -1,4 +1,4 @@
-"""agents.benchmark: smoke run on a tiny grid, metrics, configuration checks."""
+"""studies.benchmark: smoke run on a tiny grid, metrics, configuration checks."""
 
 import csv
 import dataclasses
@@ -14,9 +14,9 @@ pytest.importorskip("matplotlib")
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
-from agents import benchmark as bm  # noqa: E402
 from agents.envs import make_sb3_env  # noqa: E402
 from agents.pretrained import export_policy, policy_from_sb3  # noqa: E402
+from studies import benchmark as bm  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -30,18 +30,29 @@ def agent_dir(tmp_path_factory):
 
 
 def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
-    bm.main(["--quick", "--out", str(tmp_path), "--pretrained-dir", str(agent_dir),
-             "--no-progress"])
-    for name in ("results.csv", "summary.csv", "results.json", "paths.png",
-                 "step_responses.png", "errors.png", "paper_circle_table.md"):
+    bm.main(
+        ["--quick", "--out", str(tmp_path), "--pretrained-dir", str(agent_dir), "--no-progress"]
+    )
+    for name in (
+        "results.csv",
+        "summary.csv",
+        "results.json",
+        "paths.png",
+        "step_responses.png",
+        "errors.png",
+        "paper_circle_table.md",
+    ):
         assert (tmp_path / name).stat().st_size > 0, name
     rows = list(csv.DictReader(open(tmp_path / "results.csv")))
     policies = {r["policy"] for r in rows}
     assert policies == {"CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "PPO"}  # no SAC
     doc = json.loads((tmp_path / "results.json").read_text())
     assert {r["condition"] for r in doc["rows"]} == {"nominal", "disturbance"}
-    lqr = [r for r in doc["rows"] if r["policy"] == "LQR" and r["task"] == "paper_circle"
-           and r["condition"] == "nominal"]
+    lqr = [
+        r
+        for r in doc["rows"]
+        if r["policy"] == "LQR" and r["task"] == "paper_circle" and r["condition"] == "nominal"
+    ]
     assert len(lqr) == 1 and 0.005 < lqr[0]["rms_error"] < 0.05  # LQR tracks the circle
     assert not lqr[0]["failed"]
     # On v1 the paper's computed-torque PD runs away (unstable internal dynamics).
@@ -49,8 +60,13 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
     assert all(r["failed"] for r in ct)
     best = doc["best_on_paper_circle"][0]
     assert best["best_classical"] == "LQR-tuned" and best["best_learned"] == "PPO"
-    tuned = next(r for r in doc["rows"] if r["policy"] == "LQR-tuned"
-                 and r["task"] == "paper_circle" and r["condition"] == "nominal")
+    tuned = next(
+        r
+        for r in doc["rows"]
+        if r["policy"] == "LQR-tuned"
+        and r["task"] == "paper_circle"
+        and r["condition"] == "nominal"
+    )
     assert tuned["rms_error"] < lqr[0]["rms_error"]
     step = next(r for r in doc["rows"] if r["task"] == "step" and r["policy"] == "LQR")
     assert 0 < step["rise_time"] < 5 and step["settling_time"] < 10
@@ -70,8 +86,13 @@ def test_step_metrics_of_a_perfect_step():
     t = np.arange(11) * 0.1
     pos = np.zeros((11, 2))
     pos[3:, 0] = 0.2  # jumps to the target at 0.3 s
-    rec = {"position": pos, "reference": np.tile([0.2, 0.0], (11, 1)),
-           "torque": np.zeros((10, 2)), "dt": 0.1, "nonfinite": False}
+    rec = {
+        "position": pos,
+        "reference": np.tile([0.2, 0.0], (11, 1)),
+        "torque": np.zeros((10, 2)),
+        "dt": 0.1,
+        "nonfinite": False,
+    }
     m = bm.episode_metrics(rec, "step")
     assert m["overshoot"] == 0 and m["settling_time"] == pytest.approx(t[3])
     assert m["rms_error"] == pytest.approx(0.2 * np.sqrt(3 / 11))

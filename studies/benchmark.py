@@ -1,23 +1,14 @@
-"""Benchmark every policy on every task, model and control period: ``python -m agents.benchmark``.
+"""Benchmark every policy on every task, model and control period: ``python -m studies.benchmark``.
 
-Policies: the paper's computed-torque PD (``CT-paper``, Kp = Kv = 1), a tuned computed-torque
-PD (``CT-tuned``, Kp = 9, Kv = 6: critically damped at 3 rad/s, picked from a small grid on
-SphereRoll-v0's circle and step at 0.001, 0.1 and 0.15 s), the fuzzy PD (``FuzzyPD``), the
-discrete LQR with the baselines' default weights (``LQR``), a tuned LQR (``LQR-tuned``: state
-weights (300, 0, 5, 0.1) on v1 and the 3D robot, (100, 0, 3, 0.1) on v0, torque weight 1,
-picked from a grid of about 40 weight sets on the paper circle at 0.1 and 0.15 s) and the
-shipped PPO and SAC agents (``agents.load_pretrained``). Both tuned controllers were tuned on
-the paper circle itself; the RL agents were not (they train on random tasks). Model-based
-controllers use the model of the env they run on (``"paper"`` for v0, ``"rolling"`` for v1 and
-for the 3D robot) with the nominal parameters; the RL agents for SphereRoll3D-v0 are the v1 ones
-(the sim-to-sim gap). RL agents exist only at 0.1 and 0.15 s.
+Policies: those of :mod:`studies.policies` (classical controllers and the shipped agents).
+Both tuned controllers were tuned on the paper circle itself; the RL agents were not (they
+train on random tasks). RL agents exist only at 0.1 and 0.15 s.
 
 Tasks: ``step``, ``line``, ``circle`` (random instances of the env's tasks, one per seed, the same
-for every policy) and ``paper_circle`` (radius 1 m, period 20 s, from rest at its start point:
-the paper's curvilinear path and the target of issue 5). Robustness conditions (the plant
-differs, the controllers do not): ``mass+20%`` and ``mass-20%`` (shell and pendulum masses),
-``disturbance`` (a constant 0.1 N m on both motor axes), ``obs_noise`` (Gaussian, std 0.005 in
-observation units: 5 mm, 5 mm/s, ...).
+for every policy) and ``paper_circle`` (:data:`sphere_env.trajectories.PAPER_CIRCLE`, from rest at
+its start point). Robustness conditions (the plant differs, the controllers do not):
+``mass+20%`` and ``mass-20%`` (shell and pendulum masses), ``disturbance`` (a constant 0.1 N m on
+both motor axes), ``obs_noise`` (Gaussian, std 0.005 in observation units: 5 mm, 5 mm/s, ...).
 
 Metrics (``baselines.metrics``): RMS and maximum tracking error over the episode (sampled at the
 control instants, t = 0 included), control effort and peak torque, and for ``step`` the rise time,
@@ -30,9 +21,7 @@ overshoot and 2 % settling time of the distance covered towards the target. Ever
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
-import json
 import math
 import time
 from collections import defaultdict
@@ -45,15 +34,13 @@ import numpy as np
 from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
-from baselines import LQR, ComputedTorquePD, FuzzyPD
+from agents import available
 from baselines.metrics import rollout, step_metrics, torque_metrics, tracking_metrics
-from sphere_env.trajectories import Circle, Step
+from sphere_env.trajectories import PAPER_CIRCLE, Step
 
-from .pretrained import available, load_pretrained
+from . import plotting, reports
+from .policies import CLASSICAL, CT_TUNED, LEARNED, LQR_TUNED, POLICIES, make_policy
 
-CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned")
-LEARNED = ("PPO", "SAC")
-POLICIES = CLASSICAL + LEARNED
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
 TASKS = ("step", "line", "circle", "paper_circle")
 CONDITIONS = {
@@ -62,13 +49,6 @@ CONDITIONS = {
     "mass-20%": {"params": {"sphere_mass": 2.4, "pendulum_mass": 1.6}},
     "disturbance": {"disturbance_torque": (0.1, 0.1)},
     "obs_noise": {"observation_noise": 0.005},
-}
-#: Tuned computed-torque gains (see the module docstring).
-CT_TUNED = {"kp": 9.0, "kv": 6.0}
-#: Tuned LQR weights per controller model (see the module docstring).
-LQR_TUNED = {
-    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
-    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
 }
 #: A run counts as failed when its error ever exceeds this (m).
 FAIL_ERROR = 1.0
@@ -93,8 +73,13 @@ class Config:
 
 
 QUICK = Config(
-    envs=("SphereRoll-v1",), control_dts=(0.1,), tasks=("step", "paper_circle"), seeds=(0,),
-    conditions=("disturbance",), robust_envs=("SphereRoll-v1",), robust_dts=(0.1,),
+    envs=("SphereRoll-v1",),
+    control_dts=(0.1,),
+    tasks=("step", "paper_circle"),
+    seeds=(0,),
+    conditions=("disturbance",),
+    robust_envs=("SphereRoll-v1",),
+    robust_dts=(0.1,),
     robust_tasks=("paper_circle",),
 )
 
@@ -119,43 +104,16 @@ def check_config(cfg: Config) -> None:
         raise ValueError("seeds must hold at least one seed")
 
 
-# -- policies ---------------------------------------------------------------------------------
-def controller_model(env_id: str) -> str:
-    return "paper" if env_id == "SphereRoll-v0" else "rolling"
-
-
-def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
-    """The policy ``name`` for ``env_id`` at ``control_dt``, or None where it does not exist."""
-    model = controller_model(env_id)
-    if name == "CT-paper":
-        return ComputedTorquePD(1.0, 1.0, model=model)
-    if name == "CT-tuned":
-        return ComputedTorquePD(model=model, **CT_TUNED)
-    if name == "FuzzyPD":
-        return FuzzyPD(model=model)
-    if name == "LQR":
-        return LQR(control_dt, model=model)
-    if name == "LQR-tuned":
-        return LQR(control_dt, model=model, **LQR_TUNED[model])
-    if name in LEARNED:
-        agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
-        key = (name.lower(), agent_env)
-        for algo, e, dt in available(pretrained_dir):
-            if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):
-                return load_pretrained(algo, agent_env, control_dt, directory=pretrained_dir)
-        return None
-    raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
-
-
 # -- rollouts ---------------------------------------------------------------------------------
 def task_argument(task: str):
-    return Circle(1.0, 20.0) if task == "paper_circle" else task
+    return PAPER_CIRCLE if task == "paper_circle" else task
 
 
 def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
     """One episode per seed, all at once in the native vector env; records like ``rollout``."""
-    venv = gym.make_vec(env_id, num_envs=len(seeds), task=task_argument(task),
-                        control_dt=control_dt, **env_kwargs)
+    venv = gym.make_vec(
+        env_id, num_envs=len(seeds), task=task_argument(task), control_dt=control_dt, **env_kwargs
+    )
     obs, info = venv.reset(seed=[int(s) for s in seeds])
     pos, ref, err, torque = [info["position"]], [info["reference"]], [info["tracking_error"]], []
     nonfinite = np.array(info["nonfinite"], dtype=bool)
@@ -172,8 +130,13 @@ def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
     venv.close()
     pos, ref, torque = np.array(pos), np.array(ref), np.array(torque)
     return [
-        {"position": pos[:, i], "reference": ref[:, i], "torque": torque[:, i],
-         "dt": control_dt, "nonfinite": bool(nonfinite[i])}
+        {
+            "position": pos[:, i],
+            "reference": ref[:, i],
+            "torque": torque[:, i],
+            "dt": control_dt,
+            "nonfinite": bool(nonfinite[i]),
+        }
         for i in range(len(seeds))
     ]
 
@@ -184,8 +147,15 @@ def run_single(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
     out = []
     for seed in seeds:
         rec = rollout(env, policy, seed=int(seed))
-        out.append({"position": rec["position"], "reference": rec["reference"],
-                    "torque": rec["torque"], "dt": control_dt, "nonfinite": bool(rec["nonfinite"])})
+        out.append(
+            {
+                "position": rec["position"],
+                "reference": rec["reference"],
+                "torque": rec["torque"],
+                "dt": control_dt,
+                "nonfinite": bool(rec["nonfinite"]),
+            }
+        )
     env.close()
     return out
 
@@ -246,8 +216,15 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
         records = runner(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
         wall = (time.perf_counter() - t0) / len(records)
         for seed, rec in zip(cfg.seeds, records, strict=True):
-            row = {"env": env_id, "control_dt": dt, "task": task, "condition": cond,
-                   "policy": name, "seed": int(seed), "wall_time_s": round(wall, 4)}
+            row = {
+                "env": env_id,
+                "control_dt": dt,
+                "task": task,
+                "condition": cond,
+                "policy": name,
+                "seed": int(seed),
+                "wall_time_s": round(wall, 4),
+            }
             row.update(episode_metrics(rec, task))
             rows.append(row)
         if cond == "nominal" and task == "paper_circle":
@@ -264,14 +241,21 @@ def summarize(rows: list[dict]) -> list[dict]:
     out = []
     for (env_id, dt, task, cond, name), group in groups.items():
         rms = np.array([r["rms_error"] for r in group])
-        out.append({
-            "env": env_id, "control_dt": dt, "task": task, "condition": cond, "policy": name,
-            "seeds": len(group), "rms_error_mean": float(rms.mean()),
-            "rms_error_worst": float(rms.max()),
-            "max_error_mean": float(np.mean([r["max_error"] for r in group])),
-            "effort_mean": float(np.mean([r["effort"] for r in group])),
-            "failed": int(sum(r["failed"] for r in group)),
-        })
+        out.append(
+            {
+                "env": env_id,
+                "control_dt": dt,
+                "task": task,
+                "condition": cond,
+                "policy": name,
+                "seeds": len(group),
+                "rms_error_mean": float(rms.mean()),
+                "rms_error_worst": float(rms.max()),
+                "max_error_mean": float(np.mean([r["max_error"] for r in group])),
+                "effort_mean": float(np.mean([r["effort"] for r in group])),
+                "failed": int(sum(r["failed"] for r in group)),
+            }
+        )
     return out
 
 
@@ -325,8 +309,10 @@ def print_tables(summary: list[dict], policies) -> None:
     from rich.table import Table
 
     console = Console(width=max(120, Console().width))
-    for title, filt in (("nominal", lambda c: c == "nominal"),
-                        ("robustness", lambda c: c != "nominal")):
+    for title, filt in (
+        ("nominal", lambda c: c == "nominal"),
+        ("robustness", lambda c: c != "nominal"),
+    ):
         rows = table_rows(summary, policies, filt)
         if not rows:
             continue
@@ -340,8 +326,10 @@ def print_tables(summary: list[dict], policies) -> None:
 
 def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
     """Markdown table of mean RMS (mm) on ``task``, nominal plant, one row per env and period."""
-    lines = ["| env | control_dt (s) | " + " | ".join(policies) + " |",
-             "|---|---|" + "---|" * len(policies)]
+    lines = [
+        "| env | control_dt (s) | " + " | ".join(policies) + " |",
+        "|---|---|" + "---|" * len(policies),
+    ]
     for row in table_rows(summary, policies, lambda c: c == "nominal"):
         if row[2] == task:
             lines.append(f"| {row[0]} | {row[1]:g} | " + " | ".join(row[4:]) + " |")
@@ -351,154 +339,161 @@ def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
 def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) -> None:
     out.mkdir(parents=True, exist_ok=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k))
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=keys)
-        writer.writeheader()
-        writer.writerows(rows)
-    with open(out / "summary.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(summary[0]))
-        writer.writeheader()
-        writer.writerows(summary)
+    reports.write_csv(out / "results.csv", rows, keys)
+    reports.write_csv(out / "summary.csv", summary)
     agents_info = [
-        {"algo": a, "env_id": e, "control_dt": dt}
-        for a, e, dt in available(cfg.pretrained_dir)
+        {"algo": a, "env_id": e, "control_dt": dt} for a, e, dt in available(cfg.pretrained_dir)
     ]
-    doc = {
-        "config": dataclasses.asdict(cfg),
-        "conditions": CONDITIONS,
-        "ct_tuned": CT_TUNED,
-        "lqr_tuned": LQR_TUNED,
-        "pretrained": agents_info,
-        "wall_time_s": round(wall, 1),
-        "best_on_paper_circle": best_by_family(summary),
-        "summary": summary,
-        "rows": rows,
-    }
-    (out / "results.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    reports.write_json(
+        out / "results.json",
+        {
+            "config": dataclasses.asdict(cfg),
+            "conditions": CONDITIONS,
+            "ct_tuned": CT_TUNED,
+            "lqr_tuned": LQR_TUNED,
+            "pretrained": agents_info,
+            "wall_time_s": round(wall, 1),
+            "best_on_paper_circle": best_by_family(summary),
+            "summary": summary,
+            "rows": rows,
+        },
+    )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
     if cfg.plots:
         plot_all(out, cfg, summary, traces)
 
 
-def _json_default(value):
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    raise TypeError(f"not JSON serializable: {type(value)!r}")
-
-
 POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C4", "C5"), strict=True))
+
+
+def _legend(policies, reference: bool = True) -> list:
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=POLICY_COLORS[p], label=p) for p in policies]
+    return [Line2D([], [], color="k", ls="--", label="reference")] * reference + handles
 
 
 def plot_all(out: Path, cfg: Config, summary, traces) -> None:
     """``paths.png``, ``step_responses.png`` and ``errors.png`` in ``out``."""
-    import matplotlib
+    for name, make in (
+        ("paths.png", plot_paths),
+        ("step_responses.png", plot_step_responses),
+        ("errors.png", plot_errors),
+    ):
+        fig = make(cfg, summary, traces)
+        if fig is not None:
+            fig.savefig(out / name, dpi=90)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
 
-    legend = [Line2D([], [], color="k", ls="--", label="reference")] + [
-        Line2D([], [], color=POLICY_COLORS[p], label=p) for p in cfg.policies
-    ]
-
-    # 1. Paths on the paper circle: the whole lap (top) and the start from rest (bottom).
+def plot_paths(cfg: Config, summary, traces):
+    """Paths on the paper circle: the whole lap (top) and the start from rest (bottom)."""
     panels = sorted({(e, dt) for (e, dt, _) in traces if dt >= 0.01}) or sorted(
         {(e, dt) for (e, dt, _) in traces}
     )
-    if panels:
-        fig, axes = plt.subplots(2, len(panels), figsize=(3.3 * len(panels), 6.6),
-                                 squeeze=False)
-        for col, (env_id, dt) in enumerate(panels):
-            for row, (xlim, ylim) in enumerate((((-1.4, 1.4), (-1.4, 1.4)),
-                                                ((0.8, 1.15), (-0.1, 0.45)))):
-                ax = axes[row][col]
-                drawn = False
-                for (e, d, name), rec in traces.items():
-                    if (e, d) != (env_id, dt):
-                        continue
-                    if not drawn:
-                        ax.plot(*rec["reference"].T, "k--", lw=1.0)
-                        drawn = True
-                    if np.max(np.abs(rec["position"])) < 3:
-                        ax.plot(*rec["position"].T, lw=1, color=POLICY_COLORS[name])
-                ax.set_xlim(*xlim)
-                ax.set_ylim(*ylim)
-                ax.set_aspect("equal")
-                ax.tick_params(labelsize=7)
-                if row == 0:
-                    ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
-                else:
-                    ax.set_xlabel("x (m)", fontsize=8)
-            axes[0][0].set_ylabel("y (m), whole lap", fontsize=8)
-            axes[1][0].set_ylabel("y (m), first seconds", fontsize=8)
-        fig.legend(handles=legend, loc="upper center", ncol=len(legend), fontsize=8)
-        fig.suptitle("Paper circle from rest (r 1 m, 20 s); runs that diverge are not drawn",
-                     fontsize=9, y=0.93)
-        fig.tight_layout(rect=(0, 0, 1, 0.9))
-        fig.savefig(out / "paths.png", dpi=90)
-        plt.close(fig)
+    if not panels:
+        return None
+    fig, axes = plotting.figure(2, len(panels), figsize=(3.3 * len(panels), 6.6), squeeze=False)
+    views = (((-1.4, 1.4), (-1.4, 1.4)), ((0.8, 1.15), (-0.1, 0.45)))
+    for col, (env_id, dt) in enumerate(panels):
+        runs = [(name, rec) for (e, d, name), rec in traces.items() if (e, d) == (env_id, dt)]
+        for row, (xlim, ylim) in enumerate(views):
+            ax = axes[row][col]
+            ax.plot(*runs[0][1]["reference"].T, "k--", lw=1.0)
+            for name, rec in runs:
+                if np.max(np.abs(rec["position"])) < 3:
+                    ax.plot(*rec["position"].T, lw=1, color=POLICY_COLORS[name])
+            ax.set(xlim=xlim, ylim=ylim, aspect="equal")
+            ax.tick_params(labelsize=7)
+        axes[0][col].set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
+        axes[1][col].set_xlabel("x (m)", fontsize=8)
+    axes[0][0].set_ylabel("y (m), whole lap", fontsize=8)
+    axes[1][0].set_ylabel("y (m), first seconds", fontsize=8)
+    legend = _legend(cfg.policies)
+    fig.legend(handles=legend, loc="upper center", ncol=len(legend), fontsize=8)
+    fig.suptitle(
+        "Paper circle from rest (r 1 m, 20 s); runs that diverge are not drawn", fontsize=9, y=0.93
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    return fig
 
-    # 2. Step responses: 0.2 m (1 rad) step, per env with a native vector env.
+
+def plot_step_responses(cfg: Config, summary, traces):
+    """0.2 m (1 rad) step responses, one panel per env with a native vector env."""
     envs = [e for e in cfg.envs if e in registry and has_vector(e)]
     dts = [dt for dt in cfg.control_dts if dt >= 0.01] or list(cfg.control_dts)
-    if envs and dts:
-        fig, axes = plt.subplots(1, len(envs), figsize=(5 * len(envs), 3.8), squeeze=False)
-        for ax, env_id in zip(axes[0], envs, strict=True):
-            env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
-            for name in cfg.policies:
-                policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir)
-                if policy is None:
-                    continue
-                rec = rollout(env, policy, seed=0)
-                x = rec["position"][:, 0]
-                if np.max(np.abs(x)) < 1:
-                    ax.plot(rec["time"], x / 0.2, lw=1, color=POLICY_COLORS[name])
-            ax.axhline(1.0, color="k", ls="--", lw=0.8)
-            ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
-            ax.set_xlabel("t (s)")
-            ax.set_ylim(-0.2, 1.5)
-        axes[0][0].set_ylabel("distance / 0.2 m")
-        fig.legend(handles=legend[1:], loc="upper center", ncol=len(legend), fontsize=8)
-        fig.tight_layout(rect=(0, 0, 1, 0.9))
-        fig.savefig(out / "step_responses.png", dpi=90)
-        plt.close(fig)
+    if not (envs and dts):
+        return None
+    fig, axes = plotting.figure(1, len(envs), figsize=(5 * len(envs), 3.8), squeeze=False)
+    for ax, env_id in zip(axes[0], envs, strict=True):
+        env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
+        for name in cfg.policies:
+            policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir)
+            if policy is None:
+                continue
+            rec = rollout(env, policy, seed=0)
+            x = rec["position"][:, 0]
+            if np.max(np.abs(x)) < 1:
+                ax.plot(rec["time"], x / 0.2, lw=1, color=POLICY_COLORS[name])
+        ax.axhline(1.0, color="k", ls="--", lw=0.8)
+        ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
+        ax.set(xlabel="t (s)", ylim=(-0.2, 1.5))
+    axes[0][0].set_ylabel("distance / 0.2 m")
+    legend = _legend(cfg.policies, reference=False)
+    fig.legend(handles=legend, loc="upper center", ncol=len(legend) + 1, fontsize=8)
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    return fig
 
-    # 3. Bar chart: mean RMS on the paper circle per condition, one row per env.
+
+def plot_errors(cfg: Config, summary, traces):
+    """Bar chart: mean RMS on the paper circle per condition, one row per env."""
     conds = [s for s in summary if s["task"] == "paper_circle"]
     bar_envs = [e for e in cfg.envs if any(s["env"] == e for s in conds)]
-    if conds and bar_envs:
-        names = [p for p in cfg.policies if any(s["policy"] == p for s in conds)]
-        value = {(s["env"], s["control_dt"], s["condition"], s["policy"]): s["rms_error_mean"]
-                 for s in conds}
-        groups = {e: sorted({(s["control_dt"], s["condition"]) for s in conds if s["env"] == e},
-                            key=lambda k: (k[0], k[1] != "nominal", k[1])) for e in bar_envs}
-        widest = max(len(g) for g in groups.values())
-        fig, axes = plt.subplots(len(bar_envs), 1, figsize=(max(7, 0.75 * widest + 2),
-                                                             2.6 * len(bar_envs)), squeeze=False)
-        width = 0.8 / len(names)
-        for ax, env_id in zip(axes[:, 0], bar_envs, strict=True):
-            labels = groups[env_id]
-            for k, name in enumerate(names):
-                vals = [1000 * min(value.get((env_id, dt, c, name), np.nan), 10.0)
-                        for dt, c in labels]
-                ax.bar(np.arange(len(labels)) + k * width, vals, width,
-                       color=POLICY_COLORS[name], label=name)
-            ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
-            ax.set_xticklabels([f"{dt:g} s\n{c}" for dt, c in labels], fontsize=7)
-            ax.set_yscale("log")
-            ax.set_ylabel("RMS, mm", fontsize=8)
-            ax.set_title(env_id, fontsize=9)
-        axes[0][0].legend(fontsize=7, ncol=len(names))
-        fig.suptitle("Paper circle: RMS tracking error per condition (log scale, capped at 10 m)",
-                     fontsize=9)
-        fig.tight_layout()
-        fig.savefig(out / "errors.png", dpi=90)
-        plt.close(fig)
+    if not (conds and bar_envs):
+        return None
+    names = [p for p in cfg.policies if any(s["policy"] == p for s in conds)]
+    value = {
+        (s["env"], s["control_dt"], s["condition"], s["policy"]): s["rms_error_mean"] for s in conds
+    }
+    groups = {
+        e: sorted(
+            {(s["control_dt"], s["condition"]) for s in conds if s["env"] == e},
+            key=lambda k: (k[0], k[1] != "nominal", k[1]),
+        )
+        for e in bar_envs
+    }
+    widest = max(len(g) for g in groups.values())
+    fig, axes = plotting.figure(
+        len(bar_envs), 1, squeeze=False, figsize=(max(7, 0.75 * widest + 2), 2.6 * len(bar_envs))
+    )
+    width = 0.8 / len(names)
+    for ax, env_id in zip(axes[:, 0], bar_envs, strict=True):
+        labels = groups[env_id]
+        for k, name in enumerate(names):
+            vals = [1000 * min(value.get((env_id, dt, c, name), np.nan), 10.0) for dt, c in labels]
+            ax.bar(
+                np.arange(len(labels)) + k * width,
+                vals,
+                width,
+                color=POLICY_COLORS[name],
+                label=name,
+            )
+        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
+        ax.set_xticklabels([f"{dt:g} s\n{c}" for dt, c in labels], fontsize=7)
+        ax.set_yscale("log")
+        ax.set_ylabel("RMS, mm", fontsize=8)
+        ax.set_title(env_id, fontsize=9)
+    axes[0][0].legend(fontsize=7, ncol=len(names))
+    fig.suptitle(
+        "Paper circle: RMS tracking error per condition (log scale, capped at 10 m)", fontsize=9
+    )
+    fig.tight_layout()
+    return fig
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark",
-                                     description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m studies.benchmark", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--out", default="docs/benchmark", help="output directory")
     parser.add_argument("--quick", action="store_true", help="a tiny grid (smoke test)")
     parser.add_argument("--envs", nargs="+", help=f"subset of {ENVS}")
@@ -526,14 +521,15 @@ def main(argv: list[str] | None = None) -> None:
     try:
         check_config(cfg)
     except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
+        parser.error(str(exc))
     start = time.time()
     rows, summary, traces = run(cfg, progress=not ns.no_progress)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
     write_outputs(Path(ns.out), cfg, rows, summary, traces, wall)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,0 +1,71 @@
+"""Every policy the studies compare, by name: classical controllers and shipped agents.
+
+- ``CT-paper``: the paper's computed-torque PD, Kp = Kv = 1;
+- ``CT-tuned``: computed-torque PD with :data:`CT_TUNED` gains (critically damped at 3 rad/s),
+  picked from a small grid on SphereRoll-v0's circle and step;
+- ``FuzzyPD``: the paper's PD-type fuzzy controller;
+- ``LQR``: the discrete LQR with the baselines' default weights;
+- ``LQR-tuned``: the LQR with :data:`LQR_TUNED` weights, picked from a grid on the paper circle
+  at 0.1 and 0.15 s;
+- ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
+  drive the 3D robot too (the sim-to-sim gap).
+
+Model-based controllers use the model of the env they run on (:func:`controller_model`) with
+the nominal parameters.
+"""
+
+from __future__ import annotations
+
+import math
+
+from agents import available, load_pretrained
+from baselines import LQR, ComputedTorquePD, FuzzyPD
+
+__all__ = [
+    "CLASSICAL",
+    "LEARNED",
+    "POLICIES",
+    "CT_TUNED",
+    "LQR_TUNED",
+    "controller_model",
+    "make_policy",
+]
+
+CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned")
+LEARNED = ("PPO", "SAC")
+POLICIES = CLASSICAL + LEARNED
+#: Tuned computed-torque gains.
+CT_TUNED = {"kp": 9.0, "kv": 6.0}
+#: Tuned LQR weights per controller model.
+LQR_TUNED = {
+    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
+    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
+}
+
+
+def controller_model(env_id: str) -> str:
+    """The decoupled model a model-based controller uses on ``env_id``."""
+    return "paper" if env_id == "SphereRoll-v0" else "rolling"
+
+
+def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
+    """The policy ``name`` for ``env_id`` at ``control_dt``, or None where it does not exist."""
+    model = controller_model(env_id)
+    if name == "CT-paper":
+        return ComputedTorquePD(1.0, 1.0, model=model)
+    if name == "CT-tuned":
+        return ComputedTorquePD(model=model, **CT_TUNED)
+    if name == "FuzzyPD":
+        return FuzzyPD(model=model)
+    if name == "LQR":
+        return LQR(control_dt, model=model)
+    if name == "LQR-tuned":
+        return LQR(control_dt, model=model, **LQR_TUNED[model])
+    if name in LEARNED:
+        agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
+        key = (name.lower(), agent_env)
+        for algo, e, dt in available(pretrained_dir):
+            if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):
+                return load_pretrained(algo, agent_env, control_dt, directory=pretrained_dir)
+        return None
+    raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 
 from . import checks
@@ -9,7 +10,13 @@ from .dynamics import K_GX, K_GY, K_R
 from .task import OBS_HIGH
 from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
 
-__all__ = ["check_reset_options", "check_initial_state", "episode_setup", "noisy_observation"]
+__all__ = [
+    "check_reset_options",
+    "check_initial_state",
+    "episode_setup",
+    "reset_episode",
+    "noisy_observation",
+]
 
 RESET_OPTIONS = ("trajectory", "initial_state")
 
@@ -35,6 +42,12 @@ def check_initial_state(value) -> np.ndarray:
             f"dphi, dbeta), got shape {arr.shape}"
         )
     return arr.copy()
+
+
+def reset_episode(task, options, rng: np.random.Generator, k: np.ndarray):
+    """Check a single env's reset ``options`` and set up its episode (:func:`episode_setup`)."""
+    options = check_reset_options(options)
+    return episode_setup(task, options.get("trajectory"), options.get("initial_state"), rng, k)
 
 
 def episode_setup(task, trajectory, initial_state, rng: np.random.Generator, k: np.ndarray):
@@ -64,6 +77,16 @@ def episode_setup(task, trajectory, initial_state, rng: np.random.Generator, k: 
         phi = start[0] / (k[K_GX] * k[K_R])
         state = np.array([theta, theta, phi, phi, 0.0, 0.0, 0.0, 0.0])  # hanging, at rest
     return traj, state, path_params, custom
+
+
+def check_action(action, reset_done: bool) -> np.ndarray:
+    """``action`` as a float64 array of shape (2,); ``ResetNeeded`` before the first reset."""
+    if not reset_done:
+        raise gym.error.ResetNeeded("Call reset before step.")
+    act = np.asarray(action, dtype=np.float64)
+    if act.shape != (2,):
+        raise ValueError(f"action must have shape (2,), got {act.shape}")
+    return act
 
 
 def noisy_observation(obs: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:

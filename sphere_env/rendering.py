@@ -84,3 +84,22 @@ class TopViewRenderer:
         if self.window is not None:
             self.pygame.display.quit()
         self.pygame.quit()
+
+
+class RendererOwner:
+    """Mixin for an env that draws with ``self._renderer``: ``close`` releases it, and it (with
+    the other attributes named in ``_transient``) is left out when the env is pickled."""
+
+    _renderer = None
+    _transient: tuple[str, ...] = ("_renderer",)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        for name in self._transient:  # renderers and their scratch data don't pickle
+            state.pop(name, None)
+        return state

@@ -11,14 +11,15 @@ from gymnasium import spaces
 from . import _kernels as kn
 from .config import ConfiguredEnv, EnvConfig, check_render_mode
 from .dynamics import check_model, model_constants
-from .episode import check_reset_options, episode_setup, noisy_observation
+from .episode import check_action, noisy_observation, reset_episode
+from .rendering import RendererOwner
 from .task import OBS_HIGH, Obs
 from .trajectories import evaluate
 
 __all__ = ["SphereRollEnv", "Obs"]
 
 
-class SphereRollEnv(ConfiguredEnv, gym.Env):
+class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
     r"""A spherical rolling robot driven by a 2-DOF pendulum, tracking a path on the ground.
 
     ## Description
@@ -160,13 +161,8 @@ class SphereRollEnv(ConfiguredEnv, gym.Env):
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = check_reset_options(options)
-        traj, state, path_params, custom = episode_setup(
-            self.task,
-            options.get("trajectory"),
-            options.get("initial_state"),
-            self.np_random,
-            self._k,
+        traj, state, path_params, custom = reset_episode(
+            self.task, options, self.np_random, self._k
         )
         # Everything validated: only now change the env.
         self.trajectory = traj
@@ -185,11 +181,7 @@ class SphereRollEnv(ConfiguredEnv, gym.Env):
         return self._observation(), self._info(True)
 
     def step(self, action):
-        if self.trajectory is None:
-            raise gym.error.ResetNeeded("Call reset before step.")
-        act = np.asarray(action, dtype=np.float64)
-        if act.shape != (2,):
-            raise ValueError(f"action must have shape (2,), got {act.shape}")
+        act = check_action(action, self.trajectory is not None)
         self._action[0] = act
         t_next = (self._steps + 1) * self.control_dt
         row = self._row
@@ -260,16 +252,6 @@ class SphereRollEnv(ConfiguredEnv, gym.Env):
             time=self.time,
             radius=self.params.radius,
         )
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # pygame surfaces don't pickle
-        return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)

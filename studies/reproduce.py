@@ -176,49 +176,17 @@ def build_cases() -> list[Case]:
                     "circle",
                 )
             )
+    lqr_runs = (
+        ("v1_step_lqr", "v1 step", _theta_step("rolling"), 10.0, "step"),
+        ("v1_step2d_lqr", "v1 step, both axes", Step(V1_STEP_2D), 6.0, "step"),
+        ("v1_circle_lqr", "v1 circle (rest)", CIRCLE, 20.0, "circle"),
+    )
     for period in LQR_PERIODS:
-        cases.append(
-            Case(
-                f"v1_step_lqr_{period:g}",
-                "v1 step",
-                v1,
-                lambda p=period: LQR(p),
-                "LQR",
-                "rolling",
-                _theta_step("rolling"),
-                period,
-                10.0,
-                "step",
-            )
-        )
-        cases.append(
-            Case(
-                f"v1_step2d_lqr_{period:g}",
-                "v1 step, both axes",
-                v1,
-                lambda p=period: LQR(p),
-                "LQR",
-                "rolling",
-                Step(V1_STEP_2D),
-                period,
-                6.0,
-                "step",
-            )
-        )
-        cases.append(
-            Case(
-                f"v1_circle_lqr_{period:g}",
-                "v1 circle (rest)",
-                v1,
-                lambda p=period: LQR(p),
-                "LQR",
-                "rolling",
-                CIRCLE,
-                period,
-                20.0,
-                "circle",
-            )
-        )
+        for key, group, task, seconds, kind in lqr_runs:
+            cases.append(
+                Case(f"{key}_{period:g}", group, v1, lambda p=period: LQR(p), "LQR", "rolling",
+                     task, period, seconds, kind)
+            )  # fmt: skip
     # LQR on the printed model, for comparison.
     for period in LQR_PERIODS:
         cases.append(
@@ -303,26 +271,22 @@ def case_metrics(case: Case, rec: dict) -> dict:
     return row
 
 
-COLUMNS = [
-    "case",
-    "group",
-    "plant",
-    "controller",
-    "controller_model",
-    "sampling_s",
-    "rise_time",
-    "overshoot",
-    "settling_time",
-    "undershoot",
-    "other_axis_max_m",
-    "rms_error",
-    "max_error",
-    "rms_late_m",
-    "final_error_m",
-    "peak_torque",
-    "effort",
-    "saturated_fraction",
-]
+COLUMNS = (
+    "case group plant controller controller_model sampling_s rise_time overshoot "
+    "settling_time undershoot other_axis_max_m rms_error max_error rms_late_m final_error_m "
+    "peak_torque effort saturated_fraction"
+).split()
+
+
+# columns of the markdown tables of step and circle runs
+STEP_TABLE = (
+    "controller controller_model sampling_s rise_time overshoot settling_time undershoot "
+    "other_axis_max_m final_error_m peak_torque effort saturated_fraction"
+).split()
+CIRCLE_TABLE = (
+    "controller controller_model sampling_s rms_error max_error rms_late_m final_error_m "
+    "peak_torque effort saturated_fraction"
+).split()
 
 
 def _fmt_csv(v):
@@ -458,34 +422,7 @@ def write_markdown(cases, rows: dict, path: Path, elapsed: float) -> None:
     for group, members in groups.items():
         kind = members[0].kind
         lines += ["", f"## {group}", ""]
-        if kind == "step":
-            cols = [
-                "controller",
-                "controller_model",
-                "sampling_s",
-                "rise_time",
-                "overshoot",
-                "settling_time",
-                "undershoot",
-                "other_axis_max_m",
-                "final_error_m",
-                "peak_torque",
-                "effort",
-                "saturated_fraction",
-            ]
-        else:
-            cols = [
-                "controller",
-                "controller_model",
-                "sampling_s",
-                "rms_error",
-                "max_error",
-                "rms_late_m",
-                "final_error_m",
-                "peak_torque",
-                "effort",
-                "saturated_fraction",
-            ]
+        cols = STEP_TABLE if kind == "step" else CIRCLE_TABLE
         lines.append("| " + " | ".join(cols) + " |")
         lines.append("|" + "---|" * len(cols))
         for case in members:

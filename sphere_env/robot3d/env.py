@@ -13,7 +13,8 @@ from gymnasium import spaces
 from .. import checks
 from ..config import ConfiguredEnv, EnvConfig, check_render_mode
 from ..dynamics import model_constants
-from ..episode import check_reset_options, episode_setup, noisy_observation
+from ..episode import check_action, noisy_observation, reset_episode
+from ..rendering import RendererOwner
 from ..task import OBS_DIM, OBS_HIGH
 from ..trajectories import evaluate
 from ._headless import offscreen_renderer
@@ -47,7 +48,7 @@ __all__ = ["SphereRoll3DEnv"]
 _SETTLE_TIME = 0.5
 
 
-class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
+class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     r"""The full 3D spherical rolling robot in MuJoCo, with SphereRoll-v1's interface.
 
     ## Description
@@ -151,6 +152,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+    _transient = ("_renderer", "_render_data_cache", "_energy_data")
 
     def __init__(
         self, *, render_mode: str | None = None, width: int = 480, height: int = 360, **kwargs: Any
@@ -204,14 +206,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
     # -- gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = check_reset_options(options)
-        traj, state, _path, _custom = episode_setup(
-            self.task,
-            options.get("trajectory"),
-            options.get("initial_state"),
-            self.np_random,
-            self._k,
-        )
+        traj, state, _path, _custom = reset_episode(self.task, options, self.np_random, self._k)
         qpos, qvel = state_to_mujoco(state, self.params, self.contact_height)
         # Everything validated: only now change the env.
         self.trajectory = traj
@@ -228,11 +223,7 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
-        if self.trajectory is None:
-            raise gym.error.ResetNeeded("Call reset before step.")
-        act = np.asarray(action, dtype=np.float64)
-        if act.shape != (2,):
-            raise ValueError(f"action must have shape (2,), got {act.shape}")
+        act = check_action(action, self.trajectory is not None)
         ax, ay = float(act[0]), float(act[1])
         if not (math.isfinite(ax) and math.isfinite(ay)):
             raise ValueError(f"action must be finite, got {act.tolist()}")
@@ -383,15 +374,3 @@ class SphereRoll3DEnv(ConfiguredEnv, gym.Env):
         cache.qvel[:] = self.mj_data.qvel
         cache.mocap_pos[:] = self.mj_data.mocap_pos
         return cache
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderer"] = None
-        state.pop("_render_data_cache", None)
-        state.pop("_energy_data", None)
-        return state

@@ -36,9 +36,9 @@ from gymnasium.envs.registration import registry
 import sphere_env  # noqa: F401  (registers the ids)
 from agents import available
 from baselines.metrics import rollout, step_metrics, torque_metrics, tracking_metrics
-from sphere_env.trajectories import PAPER_CIRCLE, Step
+from sphere_env.trajectories import PAPER_CIRCLE
 
-from . import plotting, reports
+from . import reports
 from .policies import CLASSICAL, CT_TUNED, LEARNED, LQR_TUNED, POLICIES, make_policy
 
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
@@ -360,134 +360,9 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) ->
     )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
     if cfg.plots:
+        from .benchmark_plots import plot_all
+
         plot_all(out, cfg, summary, traces)
-
-
-POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C4", "C5"), strict=True))
-
-
-def _legend(policies, reference: bool = True) -> list:
-    from matplotlib.lines import Line2D
-
-    handles = [Line2D([], [], color=POLICY_COLORS[p], label=p) for p in policies]
-    return [Line2D([], [], color="k", ls="--", label="reference")] * reference + handles
-
-
-def plot_all(out: Path, cfg: Config, summary, traces) -> None:
-    """``paths.png``, ``step_responses.png`` and ``errors.png`` in ``out``."""
-    for name, make in (
-        ("paths.png", plot_paths),
-        ("step_responses.png", plot_step_responses),
-        ("errors.png", plot_errors),
-    ):
-        fig = make(cfg, summary, traces)
-        if fig is not None:
-            fig.savefig(out / name, dpi=90)
-
-
-def plot_paths(cfg: Config, summary, traces):
-    """Paths on the paper circle: the whole lap (top) and the start from rest (bottom)."""
-    panels = sorted({(e, dt) for (e, dt, _) in traces if dt >= 0.01}) or sorted(
-        {(e, dt) for (e, dt, _) in traces}
-    )
-    if not panels:
-        return None
-    fig, axes = plotting.figure(2, len(panels), figsize=(3.3 * len(panels), 6.6), squeeze=False)
-    views = (((-1.4, 1.4), (-1.4, 1.4)), ((0.8, 1.15), (-0.1, 0.45)))
-    for col, (env_id, dt) in enumerate(panels):
-        runs = [(name, rec) for (e, d, name), rec in traces.items() if (e, d) == (env_id, dt)]
-        for row, (xlim, ylim) in enumerate(views):
-            ax = axes[row][col]
-            ax.plot(*runs[0][1]["reference"].T, "k--", lw=1.0)
-            for name, rec in runs:
-                if np.max(np.abs(rec["position"])) < 3:
-                    ax.plot(*rec["position"].T, lw=1, color=POLICY_COLORS[name])
-            ax.set(xlim=xlim, ylim=ylim, aspect="equal")
-            ax.tick_params(labelsize=7)
-        axes[0][col].set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
-        axes[1][col].set_xlabel("x (m)", fontsize=8)
-    axes[0][0].set_ylabel("y (m), whole lap", fontsize=8)
-    axes[1][0].set_ylabel("y (m), first seconds", fontsize=8)
-    legend = _legend(cfg.policies)
-    fig.legend(handles=legend, loc="upper center", ncol=len(legend), fontsize=8)
-    fig.suptitle(
-        "Paper circle from rest (r 1 m, 20 s); runs that diverge are not drawn", fontsize=9, y=0.93
-    )
-    fig.tight_layout(rect=(0, 0, 1, 0.9))
-    return fig
-
-
-def plot_step_responses(cfg: Config, summary, traces):
-    """0.2 m (1 rad) step responses, one panel per env with a native vector env."""
-    envs = [e for e in cfg.envs if e in registry and has_vector(e)]
-    dts = [dt for dt in cfg.control_dts if dt >= 0.01] or list(cfg.control_dts)
-    if not (envs and dts):
-        return None
-    fig, axes = plotting.figure(1, len(envs), figsize=(5 * len(envs), 3.8), squeeze=False)
-    for ax, env_id in zip(axes[0], envs, strict=True):
-        env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
-        for name in cfg.policies:
-            policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir)
-            if policy is None:
-                continue
-            rec = rollout(env, policy, seed=0)
-            x = rec["position"][:, 0]
-            if np.max(np.abs(x)) < 1:
-                ax.plot(rec["time"], x / 0.2, lw=1, color=POLICY_COLORS[name])
-        ax.axhline(1.0, color="k", ls="--", lw=0.8)
-        ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
-        ax.set(xlabel="t (s)", ylim=(-0.2, 1.5))
-    axes[0][0].set_ylabel("distance / 0.2 m")
-    legend = _legend(cfg.policies, reference=False)
-    fig.legend(handles=legend, loc="upper center", ncol=len(legend) + 1, fontsize=8)
-    fig.tight_layout(rect=(0, 0, 1, 0.9))
-    return fig
-
-
-def plot_errors(cfg: Config, summary, traces):
-    """Bar chart: mean RMS on the paper circle per condition, one row per env."""
-    conds = [s for s in summary if s["task"] == "paper_circle"]
-    bar_envs = [e for e in cfg.envs if any(s["env"] == e for s in conds)]
-    if not (conds and bar_envs):
-        return None
-    names = [p for p in cfg.policies if any(s["policy"] == p for s in conds)]
-    value = {
-        (s["env"], s["control_dt"], s["condition"], s["policy"]): s["rms_error_mean"] for s in conds
-    }
-    groups = {
-        e: sorted(
-            {(s["control_dt"], s["condition"]) for s in conds if s["env"] == e},
-            key=lambda k: (k[0], k[1] != "nominal", k[1]),
-        )
-        for e in bar_envs
-    }
-    widest = max(len(g) for g in groups.values())
-    fig, axes = plotting.figure(
-        len(bar_envs), 1, squeeze=False, figsize=(max(7, 0.75 * widest + 2), 2.6 * len(bar_envs))
-    )
-    width = 0.8 / len(names)
-    for ax, env_id in zip(axes[:, 0], bar_envs, strict=True):
-        labels = groups[env_id]
-        for k, name in enumerate(names):
-            vals = [1000 * min(value.get((env_id, dt, c, name), np.nan), 10.0) for dt, c in labels]
-            ax.bar(
-                np.arange(len(labels)) + k * width,
-                vals,
-                width,
-                color=POLICY_COLORS[name],
-                label=name,
-            )
-        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
-        ax.set_xticklabels([f"{dt:g} s\n{c}" for dt, c in labels], fontsize=7)
-        ax.set_yscale("log")
-        ax.set_ylabel("RMS, mm", fontsize=8)
-        ax.set_title(env_id, fontsize=9)
-    axes[0][0].legend(fontsize=7, ncol=len(names))
-    fig.suptitle(
-        "Paper circle: RMS tracking error per condition (log scale, capped at 10 m)", fontsize=9
-    )
-    fig.tight_layout()
-    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

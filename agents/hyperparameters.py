@@ -1,0 +1,98 @@
+"""Hyperparameters of ``agents.train``: rl-zoo-style YAML files, ``key=value`` overrides, and
+their split into the training script's own settings and the algorithm's keyword arguments."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .algos import activation
+
+__all__ = [
+    "HYPERPARAMS_DIR",
+    "OWN_KEYS",
+    "load_hyperparams",
+    "apply_overrides",
+    "linear_schedule",
+    "resolve_hyperparams",
+]
+
+HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
+# Keys of the YAML files that agents.train uses itself rather than passing to the algorithm.
+OWN_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "gamma_horizon",
+    "reward_scale",
+    "squared_error_weight",
+)
+
+
+# -- hyperparameters ------------------------------------------------------------------------
+def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The YAML entry of ``env_id`` in ``path`` (default ``agents/hyperparams/<algo>.yml``)."""
+    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    with open(path) as fh:
+        table = yaml.safe_load(fh)
+    if env_id not in table:
+        raise ValueError(
+            f"env must be one of {sorted(table)} (the entries of {path}), got {env_id!r}"
+        )
+    return dict(table[env_id])
+
+
+def apply_overrides(hp: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """``key=value`` overrides (YAML values, dotted keys into nested dicts) applied to a copy."""
+    hp = json.loads(json.dumps(hp))
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"hyperparams must be key=value items, got {item!r}")
+        key, value = item.split("=", 1)
+        target = hp
+        *parents, last = key.split(".")
+        for part in parents:
+            target = target.setdefault(part, {})
+            if not isinstance(target, dict):
+                raise ValueError(f"hyperparams key {key!r}: {part!r} is not a dict")
+        target[last] = yaml.safe_load(value)
+    return hp
+
+
+def linear_schedule(initial: float):
+    """Linear decay from ``initial`` to 0 over training (SB3 passes progress 1 -> 0)."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, dict]:
+    """Split the YAML entry into (agents.train settings, algorithm keyword arguments)."""
+    own = {key: hp[key] for key in OWN_KEYS if key in hp}
+    kwargs = {key: value for key, value in hp.items() if key not in OWN_KEYS}
+    if "gamma" not in kwargs and "gamma_horizon" in own:
+        kwargs["gamma"] = round(math.exp(-control_dt / float(own["gamma_horizon"])), 6)
+    for key in ("learning_rate", "clip_range"):
+        value = kwargs.get(key)
+        if isinstance(value, str):
+            match = re.fullmatch(r"lin_([0-9.eE+-]+)", value)
+            if not match:
+                raise ValueError(f"{key} must be a number or 'lin_<number>', got {value!r}")
+            kwargs[key] = linear_schedule(float(match.group(1)))
+    policy_kwargs = dict(kwargs.get("policy_kwargs") or {})
+    if "activation_fn" in policy_kwargs:
+        name = policy_kwargs["activation_fn"]
+        policy_kwargs["activation_fn"] = activation(name)
+    kwargs["policy_kwargs"] = policy_kwargs
+    return own, kwargs
+
+
+# -- environments ---------------------------------------------------------------------------

@@ -102,6 +102,8 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
         if self.observation_noise > 0.0:
             for i in np.flatnonzero(rows):  # each sub-env draws from its own generator
                 self._last_obs[i] = noisy_observation(obs[i], self.observation_noise, self._rngs[i])
+        elif rows.all():
+            self._last_obs[:] = obs  # no boolean indexing on the hot path
         else:
             self._last_obs[rows] = obs[rows]
         return self._last_obs.copy()
@@ -174,7 +176,10 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
         for i in np.flatnonzero(resetting):
             self._reset_one(i)
         rows = self._rows
-        rows[active, kn.T_NEXT] = (self._steps[active] + 1) * self.control_dt
+        # resetting rows keep their T_NEXT of 0: they are observed at t = 0 below
+        rows[:, kn.T_NEXT] = np.where(
+            active, (self._steps + 1) * self.control_dt, rows[:, kn.T_NEXT]
+        )
         for i in np.flatnonzero(active & self._flags[:, kn.CUSTOM]):
             rows[i, kn.REF] = evaluate(self.trajectories[i], rows[i, kn.T_NEXT])
         self._flags[:, kn.ACTIVE] = active

@@ -2,7 +2,7 @@
 
     python scripts/bench_baselines.py
 
-Targets (issue 3): FuzzyPD at least 100,000 fuzzy evaluations/s batched, one ``predict``
+Aims: FuzzyPD at least 100,000 fuzzy evaluations/s batched, one ``predict``
 within 50 us. scikit-fuzzy's ControlSystemSimulation on the same rule base is the reference.
 """
 

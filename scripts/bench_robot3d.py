@@ -97,7 +97,7 @@ def main() -> None:
         print(f"| {name} | {value:,.0f} | {value * base.substeps:,.0f} |")
     print(
         f"\nratio env / raw loop: {ratio_loop:.2f}; env / raw nstep: {ratio_nstep:.2f} "
-        "(issue target: >= 0.5)"
+        "(aim: >= 0.5)"
     )
 
 

@@ -17,6 +17,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import sphere_env  # noqa: F401  (registers the env ids)
+from sphere_env.checks import is_integer
 from sphere_env.trajectories import TASKS
 
 from .vec_adapter import GymnasiumVecEnvAdapter
@@ -67,11 +68,7 @@ class MixedTaskVectorEnv(VectorEnv):
         for task in tasks:
             if task not in TASKS:
                 raise ValueError(f"tasks must be drawn from {TASKS}, got {task!r}")
-        if (
-            isinstance(num_envs, bool)
-            or not isinstance(num_envs, (int, np.integer))
-            or (num_envs < len(tasks))
-        ):
+        if not is_integer(num_envs) or num_envs < len(tasks):
             raise ValueError(
                 f"num_envs must be an integer >= len(tasks) = {len(tasks)}, got {num_envs!r}"
             )
@@ -131,7 +128,7 @@ class MixedTaskVectorEnv(VectorEnv):
     def _seeds(self, seed) -> list:
         if seed is None:
             return [None] * len(self.groups)
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if is_integer(seed):
             return [[int(seed) + i for i in range(s.start, s.stop)] for s in self.slices]
         seed = list(seed)
         if len(seed) != self.num_envs:

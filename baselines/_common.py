@@ -12,11 +12,10 @@ benchmark asks for.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from sphere_env import dynamics as _dyn
+from sphere_env.checks import real_in as check_real
 from sphere_env.params import SphereParams, as_params
 from sphere_env.sphere_roll import Obs
 
@@ -38,29 +37,6 @@ _GATHER = np.concatenate(
 )  # flat: columns 2k, 2k + 1 of the gathered array are quantity k for axes 0, 1
 
 
-def check_real(value, name: str, low: float = 0.0, high: float = math.inf) -> float:
-    """``value`` as a float in the open interval ``(low, high)``.
-
-    Raises ``ValueError`` naming ``name`` and the allowed range otherwise.
-    """
-    allowed = f"({low:g}, {high:g})"
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a real number in {allowed}, got {value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number in {allowed}, got {value!r}") from None
-    if not (math.isfinite(out) and low < out < high):
-        raise ValueError(f"{name} must be in {allowed}, got {value!r}")
-    return out
-
-
-def check_model_name(model) -> str:
-    if model not in _dyn.MODELS:
-        raise ValueError(f"model must be one of {_dyn.MODELS}, got {model!r}")
-    return model
-
-
 class AxisModel:
     """The decoupled model of one rolling axis (eqs. 31-32) as the controller believes it.
 
@@ -79,7 +55,7 @@ class AxisModel:
     """
 
     def __init__(self, params: SphereParams | dict | None = None, model: str = "paper"):
-        self.model = check_model_name(model)
+        self.model = _dyn.check_model(model)
         self.params = as_params(params)
         k = _dyn.model_constants(self.params, self.model)
         self.A, self.d, self.b, self.mgl = k[_dyn.K_A], k[_dyn.K_D], k[_dyn.K_B], k[_dyn.K_MGL]

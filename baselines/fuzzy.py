@@ -24,6 +24,8 @@ import functools
 
 import numpy as np
 
+from sphere_env.checks import is_integer
+
 from ._common import check_real
 from .computed_torque import ComputedTorquePD
 
@@ -128,12 +130,7 @@ def fuzzy_pd_direct(e_n, de_n) -> np.ndarray:
 
 
 def _check_points(points) -> int:
-    if (
-        isinstance(points, bool)
-        or not isinstance(points, (int, np.integer))
-        or points < 7
-        or (points - 1) % (N_SETS - 1)
-    ):
+    if not is_integer(points) or points < 7 or (points - 1) % (N_SETS - 1):
         raise ValueError(f"surface_points must be an integer 6 k + 1 with k >= 1, got {points!r}")
     return int(points)
 

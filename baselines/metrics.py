@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from sphere_env.checks import integer
+
 __all__ = ["step_metrics", "tracking_metrics", "torque_metrics", "rollout", "summarize"]
 
 
@@ -166,8 +168,7 @@ def rollout(
         ``[t_k, t_k+1)``; ``dt`` (the env's control period), ``terminated``, ``truncated``,
         ``nonfinite`` (bools, as 0-d arrays) and ``max_torque``.
     """
-    if isinstance(hold, bool) or not isinstance(hold, (int, np.integer)) or hold < 1:
-        raise ValueError(f"hold must be an integer in [1, inf), got {hold!r}")
+    hold = integer(hold, "hold")
     predict = policy.predict if hasattr(policy, "predict") else None
     obs, info = env.reset(seed=seed, options=options)
     keys = ("time", "position", "reference", "tracking_error", "q", "qd")

@@ -220,13 +220,14 @@ def load_pretrained(
 ) -> PretrainedPolicy:
     """A shipped agent: ``load_pretrained("ppo", "SphereRoll-v1", 0.1).predict(obs)``.
 
-    Raises ``ValueError`` listing the available ``(algo, env_id, control_dt)`` when there is
-    no agent for this combination.
+    ``algo`` is case-insensitive. Raises ``ValueError`` listing the available
+    ``(algo, env_id, control_dt)`` when there is no agent for this combination.
     """
     directory = Path(directory) if directory is not None else PRETRAINED_DIR
     choices = available(directory)
+    key = algo.lower() if isinstance(algo, str) else algo  # "PPO" as well as "ppo"
     for a, e, dt in choices:
-        if a == algo and e == env_id and math.isclose(dt, float(control_dt), rel_tol=1e-9):
+        if a == key and e == env_id and math.isclose(dt, float(control_dt), rel_tol=1e-9):
             return load_policy(directory / f"{file_stem(a, e, dt)}.pt")
     listing = ", ".join(f"({a!r}, {e!r}, {dt:g})" for a, e, dt in choices) or "none"
     raise ValueError(

@@ -22,7 +22,9 @@ class TopViewRenderer:
         self.pygame = pygame
         self.render_mode = render_mode
         self.fps = fps
-        pygame.init()
+        # only what drawing needs: pygame.init() would also start the mixer, which prints
+        # ALSA errors on a machine without a sound card
+        pygame.font.init()
         if render_mode == "human":
             pygame.display.init()
             self.window = pygame.display.set_mode((SIZE, SIZE))

@@ -32,6 +32,7 @@ OWN_KEYS = (
     "gamma_horizon",
     "reward_scale",
     "squared_error_weight",
+    "action_scale",
 )
 
 

@@ -82,6 +82,8 @@ class PretrainedPolicy:
             self._scale = np.sqrt(np.asarray(norm["var"], dtype=np.float64) + norm["epsilon"])
             self._clip = float(norm["clip_obs"])
         self.obs_dim = int(metadata["obs_dim"])
+        # agents trained with agents.train's action_scale act in [-scale, scale] (default 1)
+        self.action_scale = float(metadata.get("action_scale", 1.0))
 
     def __repr__(self) -> str:
         return (
@@ -115,6 +117,8 @@ class PretrainedPolicy:
         with torch.no_grad():
             out = self.actor(torch.as_tensor(batch, dtype=torch.float32)).numpy()
         action = np.tanh(out) if self.squash == "tanh" else np.clip(out, -1.0, 1.0)
+        if self.action_scale != 1.0:
+            action = self.action_scale * action
         return (action[0] if single else action), None
 
     __call__ = predict
@@ -269,12 +273,15 @@ def export_run(
         "exported_model": which,
         "best_eval": json.loads(best.read_text()) if best.exists() else None,
     }
+    scale = float(record["hyperparams"].get("action_scale", 1.0))
+    extra = {"action_scale": scale} if scale != 1.0 else {}
     policy = policy_from_sb3(
         model,
         vecnorm,
         env_id=record["args"]["env"],
         control_dt=record["args"]["control_dt"],
         training=training,
+        **extra,
     )
     policy.metadata["evaluation"] = paper_circle_rms(policy) if evaluation is None else evaluation
     return export_policy(policy, directory)

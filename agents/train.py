@@ -188,8 +188,41 @@ class VecRewardScale(VecEnvWrapper):
         return obs, (rewards * self.scale).astype(np.float32), dones, infos
 
 
+class VecActionScale(VecEnvWrapper):
+    """The agent's action ``a`` in [-1, 1] reaches the env as ``scale * a``.
+
+    ``scale`` in (0, 1] shrinks the torque range the agent acts in (to ``scale * max_torque``):
+    its random warm-up actions and its exploration noise shrink with it. Exported agents store
+    ``action_scale`` and multiply their action by it.
+    """
+
+    def __init__(self, venv: VecEnv, scale: float = 1.0):
+        super().__init__(venv)
+        self.scale = float(scale)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_async(self, actions):
+        self.venv.step_async(np.asarray(actions) * self.scale)
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+
+def action_scale(own: dict) -> float:
+    """The ``action_scale`` of a YAML entry, in (0, 1] (default 1)."""
+    scale = own.get("action_scale", 1.0)
+    if not (isinstance(scale, (int, float)) and 0.0 < scale <= 1.0):
+        raise ValueError(f"action_scale must be in (0, 1], got {scale!r}")
+    return float(scale)
+
+
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
     env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt)
+    scale = action_scale(own)
+    if scale != 1.0:
+        env = VecActionScale(env, scale)
     # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
     # syncs VecNormalize statistics through them).
     env = VecRewardScale(

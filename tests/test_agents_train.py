@@ -21,6 +21,9 @@ TINY = {
         "policy_kwargs.net_arch={pi: [16], vf: [16]}",
     ],
     "sac": [
+        # the shipped SAC settings train on raw observations; normalize here too, so the smoke
+        # run also covers saving and resuming VecNormalize statistics
+        "normalize={norm_obs: true, norm_reward: false, clip_obs: 10.0}",
         "learning_starts=60",
         "batch_size=32",
         "buffer_size=2000",

@@ -30,3 +30,42 @@ def test_load_pretrained_ignores_the_case_of_algo():
     np.testing.assert_array_equal(lower.predict(obs)[0], upper.predict(obs)[0])
     with pytest.raises(ValueError, match="shipped agents"):
         agents.load_pretrained("td3", "SphereRoll-v1", 0.1)
+
+
+def test_action_scale_reaches_env_and_exported_policy():
+    pytest.importorskip("stable_baselines3")
+    import torch
+
+    from agents.pretrained import PretrainedPolicy, build_actor
+    from agents.train import VecActionScale, action_scale
+
+    class Recorder:  # the smallest VecEnv stand-in: remembers what it was asked to do
+        num_envs, observation_space, action_space = 1, None, None
+        render_mode = None
+
+        def step_async(self, actions):
+            self.actions = actions
+
+    inner = Recorder()
+    wrapper = VecActionScale.__new__(VecActionScale)
+    wrapper.venv, wrapper.scale = inner, 0.4
+    wrapper.step_async(np.array([[1.0, -0.5]]))
+    np.testing.assert_allclose(inner.actions, [[0.4, -0.2]])
+    for bad in (0.0, 1.5, "x"):
+        with pytest.raises(ValueError, match="action_scale"):
+            action_scale({"action_scale": bad})
+
+    torch.manual_seed(0)
+    actor = build_actor(14, [8], 2, "relu")
+    meta = {
+        "algo": "sac",
+        "env_id": "SphereRoll-v1",
+        "control_dt": 0.1,
+        "squash": "tanh",
+        "obs_dim": 14,
+        "obs_norm": None,
+    }
+    plain = PretrainedPolicy(actor, meta)
+    scaled = PretrainedPolicy(actor, {**meta, "action_scale": 0.4})
+    obs = np.linspace(-1, 1, 28).reshape(2, 14).astype(np.float32)
+    np.testing.assert_allclose(scaled.predict(obs)[0], 0.4 * plain.predict(obs)[0], rtol=1e-6)

@@ -16,6 +16,7 @@ from .algos import activation
 __all__ = [
     "HYPERPARAMS_DIR",
     "OWN_KEYS",
+    "action_scale",
     "load_hyperparams",
     "apply_overrides",
     "linear_schedule",
@@ -75,9 +76,19 @@ def linear_schedule(initial: float):
     return schedule
 
 
+def action_scale(hp: dict[str, Any]) -> float:
+    """The ``action_scale`` of a YAML entry, in (0, 1] (default 1): the agent's actions in
+    [-1, 1] are multiplied by it, so it acts in ``action_scale * max_torque``."""
+    scale = hp.get("action_scale", 1.0)
+    if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and 0.0 < scale <= 1.0):
+        raise ValueError(f"action_scale must be in (0, 1], got {scale!r}")
+    return float(scale)
+
+
 def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, dict]:
     """Split the YAML entry into (agents.train settings, algorithm keyword arguments)."""
     own = {key: hp[key] for key in OWN_KEYS if key in hp}
+    action_scale(own)  # a bad scale is refused here, before anything is built
     kwargs = {key: value for key, value in hp.items() if key not in OWN_KEYS}
     if "gamma" not in kwargs and "gamma_horizon" in own:
         kwargs["gamma"] = round(math.exp(-control_dt / float(own["gamma_horizon"])), 6)

@@ -24,6 +24,7 @@ import torch
 from torch import nn
 
 from . import algos
+from .hyperparameters import action_scale
 
 __all__ = [
     "PRETRAINED_DIR",
@@ -273,7 +274,7 @@ def export_run(
         "exported_model": which,
         "best_eval": json.loads(best.read_text()) if best.exists() else None,
     }
-    scale = float(record["hyperparams"].get("action_scale", 1.0))
+    scale = action_scale(record["hyperparams"])
     extra = {"action_scale": scale} if scale != 1.0 else {}
     policy = policy_from_sb3(
         model,

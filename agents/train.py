@@ -57,6 +57,7 @@ from sphere_env.checks import choice
 from .algos import ALGOS, algorithm
 from .envs import TRAIN_TASKS, check_task, make_sb3_env
 from .hyperparameters import (
+    action_scale,
     apply_overrides,
     load_hyperparams,
     resolve_hyperparams,
@@ -208,14 +209,6 @@ class VecActionScale(VecEnvWrapper):
 
     def step_wait(self):
         return self.venv.step_wait()
-
-
-def action_scale(own: dict) -> float:
-    """The ``action_scale`` of a YAML entry, in (0, 1] (default 1)."""
-    scale = own.get("action_scale", 1.0)
-    if not (isinstance(scale, (int, float)) and 0.0 < scale <= 1.0):
-        raise ValueError(f"action_scale must be in (0, 1], got {scale!r}")
-    return float(scale)
 
 
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:

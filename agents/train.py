@@ -101,12 +101,11 @@ class Args:
     verbose: int = field(default=0, metadata={"help": "SB3 verbosity"})
 
 
-def _field_type(annotation) -> tuple[type, bool]:
-    """``(base type, optional)`` of a field annotation such as ``float | None``."""
+def _field_type(annotation) -> type:
+    """The base type of a field annotation: ``float`` for ``float | None``."""
     if typing.get_origin(annotation) not in (typing.Union, types.UnionType):
-        return annotation, False
-    args = [a for a in typing.get_args(annotation) if a is not type(None)]
-    return args[0], len(args) < len(typing.get_args(annotation))
+        return annotation
+    return next(a for a in typing.get_args(annotation) if a is not type(None))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -116,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     for f in dataclasses.fields(Args):
         flag = "--" + f.name.replace("_", "-")
-        kind, _ = _field_type(typing.get_type_hints(Args)[f.name])
+        kind = _field_type(typing.get_type_hints(Args)[f.name])
         kwargs: dict[str, Any] = {"help": f.metadata.get("help", "")}
         if kind is bool:
             kwargs.update(action=argparse.BooleanOptionalAction, default=f.default)

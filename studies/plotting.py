@@ -16,10 +16,9 @@ def figure(nrows: int = 1, ncols: int = 1, figsize=(6.0, 4.0), **subplot_kw):
     return fig, fig.subplots(nrows, ncols, **subplot_kw)
 
 
-def save(fig, path: str | Path, dpi: int = 110, tight: bool = True, **layout) -> Path:
-    """Lay out ``fig`` (``tight_layout(**layout)``) and write it to ``path``."""
-    if tight:
-        fig.tight_layout(**layout)
+def save(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Lay out ``fig`` (``tight_layout``) and write it to ``path``."""
+    fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     return Path(path)
 

@@ -212,9 +212,7 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
         if policy is None:
             continue
         runner = run_vector if has_vector(env_id) else run_single
-        t0 = time.perf_counter()
         records = runner(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
-        wall = (time.perf_counter() - t0) / len(records)
         for seed, rec in zip(cfg.seeds, records, strict=True):
             row = {
                 "env": env_id,
@@ -223,7 +221,6 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
                 "condition": cond,
                 "policy": name,
                 "seed": int(seed),
-                "wall_time_s": round(wall, 4),
             }
             row.update(episode_metrics(rec, task))
             rows.append(row)
@@ -336,7 +333,8 @@ def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
     return "\n".join(lines)
 
 
-def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) -> None:
+def write_outputs(out: Path, cfg: Config, rows, summary, traces) -> None:
+    """Write the results; no wall-clock fields, so the same run gives the same files."""
     out.mkdir(parents=True, exist_ok=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k))
     reports.write_csv(out / "results.csv", rows, keys)
@@ -352,7 +350,6 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, wall: float) ->
             "ct_tuned": CT_TUNED,
             "lqr_tuned": LQR_TUNED,
             "pretrained": agents_info,
-            "wall_time_s": round(wall, 1),
             "best_on_paper_circle": best_by_family(summary),
             "summary": summary,
             "rows": rows,
@@ -401,7 +398,7 @@ def main(argv: list[str] | None = None) -> int:
     rows, summary, traces = run(cfg, progress=not ns.no_progress)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
-    write_outputs(Path(ns.out), cfg, rows, summary, traces, wall)
+    write_outputs(Path(ns.out), cfg, rows, summary, traces)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0
 

@@ -283,12 +283,16 @@ def seed_everything(seed: int, threads: int) -> None:
 
 # -- main -----------------------------------------------------------------------------------
 def train(
-    args: Args, command: str | None = None, callbacks: list[BaseCallback] | None = None
+    args: Args,
+    command: str | None = None,
+    callbacks: list[BaseCallback] | None = None,
+    after_eval: BaseCallback | None = None,
 ) -> dict[str, Any]:
     """Run one training; returns the run record also written to ``OUT/run.json``.
 
     ``command`` is recorded as the training command (default: built from ``args``);
-    ``callbacks`` are added to the evaluation and checkpoint callbacks.
+    ``callbacks`` are added to the evaluation and checkpoint callbacks; ``after_eval`` is called
+    after every evaluation (its ``parent`` is the EvalCallback, returning False stops training).
     """
     check_args(args)
     start = time.time()
@@ -345,6 +349,7 @@ def train(
             log_path=str(out),
             deterministic=True,
             callback_on_new_best=SaveBestExtras(out),
+            callback_after_eval=after_eval,
             verbose=0,
         )
         best_json = out / "best.json"

@@ -1,0 +1,312 @@
+"""Tune PPO or SAC hyperparameters with Optuna; any number of workers share one study.
+
+Usage::
+
+    python -m agents.tune --algo sac --env SphereRoll-v1 --control-dt 0.1 --trials 20 \\
+        --timesteps 200000 --storage runs/tune/sac.log --study-name sac_v1_0.1
+
+Every worker process (on this machine or another) that names the same ``--storage`` and
+``--study-name`` joins the same study and runs its own ``--trials`` trials. ``--storage`` is an
+Optuna database URL (``postgresql://...`` or ``mysql+pymysql://...`` for a cluster,
+``sqlite:///tune.db`` for one machine) or a path ending in ``.log``: a journal file, which
+any number of processes can share on one disk or on a network file system.
+
+Each trial trains with ``agents.train`` (the YAML entry of ``--env`` with the sampled values as
+overrides), evaluates the deterministic policy every ``--eval-freq`` steps on fixed episodes,
+reports the mean evaluation reward (in the env's own units, before the training-only reward
+scale) to Optuna, and is pruned when it falls below the median of earlier trials at the same
+step. The objective is the trial's best evaluation, the one ``--export`` would ship.
+
+At the end the worker writes the study's best parameters as a hyperparameter file (the env's
+full YAML entry with the best values applied) that ``agents.train --hyperparams-file`` reads.
+``--trials 0`` only writes that file, e.g. once all workers are done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sphere_env.checks import choice
+
+from .algos import ALGOS
+from .hyperparameters import apply_overrides, load_hyperparams, resolve_hyperparams
+from .train import Args, check_args, train
+
+__all__ = ["SEARCH_SPACES", "TuneArgs", "best_hyperparams", "make_storage", "main", "run"]
+
+
+def _ppo_space(trial) -> dict[str, Any]:
+    lr = trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True)
+    return {
+        "learning_rate": f"lin_{lr:.3g}",
+        "n_steps": trial.suggest_categorical("n_steps", [64, 128, 256]),
+        "batch_size": trial.suggest_categorical("batch_size", [512, 1024, 2048, 4096]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10, 20]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
+        "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -2.5, -0.5),
+    }
+
+
+def _sac_space(trial) -> dict[str, Any]:
+    width = trial.suggest_categorical("net_width", [64, 128, 256])
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
+        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "n_steps": trial.suggest_categorical("n_steps", [1, 3, 5, 8]),
+        "target_entropy": trial.suggest_float("target_entropy", -8.0, -1.0),
+        "action_scale": trial.suggest_categorical("action_scale", [0.2, 0.4, 0.6, 1.0]),
+        "reward_scale": trial.suggest_categorical("reward_scale", [1.0, 10.0, 30.0]),
+        "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
+        "policy_kwargs.net_arch": [width, width],
+    }
+
+
+#: The sampled hyperparameters of each algorithm, as ``agents.train`` override keys.
+SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space}
+
+
+@dataclass
+class TuneArgs:
+    """Command-line arguments of ``python -m agents.tune``."""
+
+    algo: str
+    env: str = "SphereRoll-v1"
+    control_dt: float = 0.1
+    task: str = "mixed"
+    trials: int = 10
+    timesteps: int = 200_000
+    storage: str = "runs/tune/study.log"
+    study_name: str = "sphereroll"
+    out: str = "runs/tune"
+    eval_freq: int | None = None
+    eval_episodes: int = 12
+    n_envs: int | None = None
+    seed: int = 0
+    sampler_seed: int | None = None
+    startup_trials: int = 5
+    hyperparams: list[str] = field(default_factory=list)
+    best_file: str | None = None
+
+
+def check_storage(storage: str) -> str:
+    if not (storage.endswith(".log") or "://" in storage):
+        raise ValueError(
+            "storage must be a database URL (sqlite:///f.db, postgresql://..., mysql://...) "
+            f"or a journal file path ending in .log, got {storage!r}"
+        )
+    return storage
+
+
+def make_storage(storage: str):
+    """An Optuna storage: a journal file for a path ending in ``.log``, else a database URL."""
+    import optuna
+    from optuna.storages.journal import JournalFileBackend, JournalStorage
+
+    if check_storage(storage).endswith(".log"):
+        path = Path(storage)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    return optuna.storages.RDBStorage(storage)
+
+
+def _to_yaml_value(value: Any) -> str:
+    return json.dumps(value) if isinstance(value, list) else str(value)
+
+
+def overrides_of(params: dict[str, Any], algo: str) -> list[str]:
+    """The ``key=value`` overrides of a trial's parameters (replays its search space)."""
+    import optuna
+
+    trial = optuna.trial.FixedTrial(params)
+    return [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[algo](trial).items()]
+
+
+class ReportEvaluation(BaseCallback):
+    """After each evaluation: report the mean reward (env units) and stop if pruned."""
+
+    def __init__(self, trial, reward_scale: float):
+        super().__init__()
+        self.trial = trial
+        self.reward_scale = reward_scale
+        self.best = -math.inf
+        self.pruned = False
+
+    def _on_step(self) -> bool:
+        value = float(self.parent.last_mean_reward) / self.reward_scale
+        if not math.isfinite(value):
+            self.pruned = True
+            return False
+        self.best = max(self.best, value)
+        self.trial.report(value, self.num_timesteps)
+        if self.trial.should_prune():
+            self.pruned = True
+            return False
+        return True
+
+
+def check_tune_args(args: TuneArgs) -> None:
+    """Raise ``ValueError`` naming the first bad argument (before any study or run exists)."""
+    choice(args.algo, "algo", ALGOS)
+    if args.trials < 0:
+        raise ValueError(f"trials must be an integer >= 0, got {args.trials!r}")
+    if args.eval_freq is not None and not 0 < args.eval_freq <= args.timesteps:
+        raise ValueError(f"eval_freq must be in [1, timesteps], got {args.eval_freq!r}")
+    if args.startup_trials < 0:
+        raise ValueError(f"startup_trials must be >= 0, got {args.startup_trials!r}")
+    check_storage(args.storage)
+    check_args(_train_args(args, [], Path(args.out)))
+    if args.n_envs is not None and args.n_envs < 1:
+        raise ValueError(f"n_envs must be an integer >= 1, got {args.n_envs!r}")
+    hp = apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
+    resolve_hyperparams(hp, args.control_dt)
+
+
+def _train_args(args: TuneArgs, overrides: list[str], out: Path) -> Args:
+    return Args(
+        algo=args.algo,
+        env=args.env,
+        task=args.task,
+        control_dt=args.control_dt,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        out=str(out),
+        hyperparams=[*overrides, *fixed_overrides(args)],  # the user's fixed values win
+        eval_freq=args.eval_freq or max(1, args.timesteps // 5),
+        eval_episodes=args.eval_episodes,
+        checkpoint_freq=0,
+        progress=False,
+    )
+
+
+def fixed_overrides(args: TuneArgs) -> list[str]:
+    """The user's fixed values (``--hyperparams``, ``--n-envs``), kept in the best file too."""
+    n_envs = [f"n_envs={args.n_envs}"] if args.n_envs is not None else []
+    return [*args.hyperparams, *n_envs]
+
+
+def objective(args: TuneArgs, trial) -> float:
+    import optuna
+
+    overrides = [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[args.algo](trial).items()]
+    out = Path(args.out) / args.study_name / f"trial_{trial.number:04d}"
+    train_args = _train_args(args, overrides, out)
+    hp = apply_overrides(load_hyperparams(args.algo, args.env), train_args.hyperparams)
+    own, _ = resolve_hyperparams(hp, args.control_dt)
+    report = ReportEvaluation(trial, float(own.get("reward_scale", 1.0)))
+    record = train(train_args, after_eval=report)
+    trial.set_user_attr("run_dir", str(out))
+    trial.set_user_attr("timesteps", record["timesteps"])
+    trial.set_user_attr("wall_time_s", record["wall_time_s"])
+    if report.pruned:
+        raise optuna.TrialPruned()
+    return report.best
+
+
+def best_hyperparams(study, algo: str, env_id: str, fixed: list[str] = ()) -> dict[str, Any]:
+    """The env's full YAML entry with the study's best parameters (and ``fixed``) applied."""
+    overrides = [*overrides_of(study.best_trial.params, algo), *fixed]
+    return apply_overrides(load_hyperparams(algo, env_id), overrides)
+
+
+def run(args: TuneArgs) -> dict[str, Any]:
+    """Join (or create) the study, run ``args.trials`` trials, write the best-parameter file."""
+    import optuna
+
+    check_tune_args(args)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=args.study_name,
+        storage=make_storage(args.storage),
+        load_if_exists=True,
+        direction="maximize",
+        sampler=optuna.samplers.TPESampler(
+            seed=args.sampler_seed, n_startup_trials=args.startup_trials
+        ),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=args.startup_trials, n_warmup_steps=0),
+    )
+    study.set_user_attr("algo", args.algo)
+    study.set_user_attr("env", args.env)
+    study.set_user_attr("control_dt", args.control_dt)
+    if args.trials:
+        study.optimize(
+            lambda trial: objective(args, trial),
+            n_trials=args.trials,
+            # A diverging trial (NaN in the networks) fails alone; the worker goes on.
+            catch=(ValueError, RuntimeError, FloatingPointError),
+        )
+    summary: dict[str, Any] = {
+        "study": args.study_name,
+        "trials": len(study.trials),
+        "complete": sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials),
+        "pruned": sum(t.state == optuna.trial.TrialState.PRUNED for t in study.trials),
+    }
+    completed = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if completed:
+        best = study.best_trial
+        path = Path(args.best_file or Path(args.out) / args.study_name / f"best_{args.algo}.yml")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        entry = best_hyperparams(study, args.algo, args.env, fixed_overrides(args))
+        header = (
+            f"# Best of Optuna study {args.study_name!r}: trial {best.number}, mean evaluation "
+            f"reward {best.value:.4g} after {args.timesteps} steps\n"
+            f"# python -m agents.train --algo {args.algo} --env {args.env} "
+            f"--control-dt {args.control_dt} --hyperparams-file {path}\n"
+        )
+        path.write_text(header + yaml.safe_dump({args.env: entry}, sort_keys=False))
+        summary.update(best_trial=best.number, best_value=best.value, best_file=str(path))
+    return summary
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.tune",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    d = TuneArgs(algo="ppo")
+    add = parser.add_argument
+    add("--algo", required=True, help=f"one of {ALGOS}")
+    add("--env", default=d.env, help="env id (an entry of the algorithm's YAML file)")
+    add("--control-dt", type=float, default=d.control_dt, help="control period, s")
+    add("--task", default=d.task, help="training task")
+    add("--trials", type=int, default=d.trials, help="trials this worker runs (0: export only)")
+    add("--timesteps", type=int, default=d.timesteps, help="env steps per trial")
+    add("--storage", default=d.storage, help="database URL, or a journal file path ending .log")
+    add("--study-name", default=d.study_name, help="study shared by all workers")
+    add("--out", default=d.out, help="run folders go to OUT/STUDY_NAME/trial_NNNN")
+    add("--eval-freq", type=int, default=None, help="steps between evaluations (timesteps/5)")
+    add("--eval-episodes", type=int, default=d.eval_episodes, help="episodes per evaluation")
+    add("--n-envs", type=int, default=None, help="override n_envs of the YAML")
+    add("--seed", type=int, default=d.seed, help="training seed of every trial")
+    add("--sampler-seed", type=int, default=None, help="TPE sampler seed (default: random)")
+    add("--startup-trials", type=int, default=d.startup_trials, help="random trials first")
+    add("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="fixed overrides")
+    add("--best-file", default=None, help="best-parameter YAML (OUT/STUDY/best_ALGO.yml)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = TuneArgs(**vars(parser.parse_args(argv)))
+    try:
+        check_tune_args(args)
+    except ValueError as exc:
+        parser.error(str(exc))
+    print(json.dumps(run(args)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -28,6 +28,7 @@ from .hyperparameters import action_scale
 
 __all__ = [
     "PRETRAINED_DIR",
+    "SEEDS_DIR",
     "PretrainedPolicy",
     "available",
     "export_policy",
@@ -36,10 +37,13 @@ __all__ = [
     "load_pretrained",
     "paper_circle_rms",
     "policy_from_sb3",
+    "training_seeds",
     "write_index",
 ]
 
 PRETRAINED_DIR = Path(__file__).with_name("pretrained")
+#: Agents of other training seeds, same hyperparameters: ``SEEDS_DIR/seed<N>/<stem>.pt``.
+SEEDS_DIR = PRETRAINED_DIR / "seeds"
 FORMAT_VERSION = 1
 
 
@@ -239,6 +243,33 @@ def load_pretrained(
         f"(algo, env_id, control_dt) must be one of the shipped agents: {listing}; "
         f"got ({algo!r}, {env_id!r}, {control_dt!r})"
     )
+
+
+def training_seeds(
+    algo: str, env_id: str, control_dt: float, directory: str | Path | None = None
+) -> list[tuple[int, PretrainedPolicy]]:
+    """``(training seed, policy)`` of every agent of this combination, the shipped one first.
+
+    The shipped agent comes from ``directory`` (default: shipped), the others from its
+    ``seeds/seed<N>/`` folders. Empty when there is no shipped agent.
+    """
+    directory = Path(directory) if directory is not None else PRETRAINED_DIR
+    try:
+        shipped = load_pretrained(algo, env_id, control_dt, directory=directory)
+    except ValueError:
+        return []
+    out = [(_training_seed(shipped), shipped)]
+    for folder in sorted((directory / "seeds").glob("seed*")):
+        try:
+            policy = load_pretrained(algo, env_id, control_dt, directory=folder)
+        except ValueError:
+            continue
+        out.append((_training_seed(policy), policy))
+    return out
+
+
+def _training_seed(policy: PretrainedPolicy) -> int | None:
+    return (policy.metadata.get("training") or {}).get("seed")
 
 
 def export_run(

@@ -14,8 +14,9 @@ Metrics (``baselines.metrics``): RMS and maximum tracking error over the episode
 control instants, t = 0 included), control effort and peak torque, and for ``step`` the rise time,
 overshoot and 2 % settling time of the distance covered towards the target. Everything goes into
 ``--out`` (default ``docs/benchmark``): ``results.csv`` (one row per episode), ``summary.csv``
-(mean and worst over seeds), ``results.json`` (configuration, rows, summary), and the plots
-``paths.png``, ``step_responses.png``, ``errors.png``.
+(mean and worst over seeds), ``results.json`` (configuration, rows, summary), the plots
+``paths.png``, ``step_responses.png``, ``errors.png``, and, where agents of several training
+seeds exist, the training-seed study (:mod:`studies.seeds`) in ``seeds.md`` and ``seeds.json``.
 """
 
 from __future__ import annotations
@@ -29,16 +30,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
 from agents import available
-from baselines.metrics import rollout, step_metrics, torque_metrics, tracking_metrics
-from sphere_env.trajectories import PAPER_CIRCLE
 
-from . import reports
+from . import reports, seeds
+from .episodes import episode_metrics, run_episodes
 from .policies import CLASSICAL, CT_TUNED, LEARNED, LQR_TUNED, POLICIES, make_policy
 
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
@@ -50,8 +49,6 @@ CONDITIONS = {
     "disturbance": {"disturbance_torque": (0.1, 0.1)},
     "obs_noise": {"observation_noise": 0.005},
 }
-#: A run counts as failed when its error ever exceeds this (m).
-FAIL_ERROR = 1.0
 
 
 @dataclass
@@ -70,6 +67,8 @@ class Config:
     robust_tasks: tuple[str, ...] = ("step", "paper_circle")
     plots: bool = True
     pretrained_dir: str | None = None
+    #: Episodes per random task in the training-seed study (:mod:`studies.seeds`); 0: none.
+    seed_episodes: int = 10
 
 
 QUICK = Config(
@@ -81,6 +80,7 @@ QUICK = Config(
     robust_envs=("SphereRoll-v1",),
     robust_dts=(0.1,),
     robust_tasks=("paper_circle",),
+    seed_episodes=0,
 )
 
 
@@ -102,81 +102,8 @@ def check_config(cfg: Config) -> None:
             raise ValueError(f"control_dts must be times in (0, inf) s, got {dt!r}")
     if not cfg.seeds:
         raise ValueError("seeds must hold at least one seed")
-
-
-# -- rollouts ---------------------------------------------------------------------------------
-def task_argument(task: str):
-    return PAPER_CIRCLE if task == "paper_circle" else task
-
-
-def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
-    """One episode per seed, all at once in the native vector env; records like ``rollout``."""
-    venv = gym.make_vec(
-        env_id, num_envs=len(seeds), task=task_argument(task), control_dt=control_dt, **env_kwargs
-    )
-    obs, info = venv.reset(seed=[int(s) for s in seeds])
-    pos, ref, err, torque = [info["position"]], [info["reference"]], [info["tracking_error"]], []
-    nonfinite = np.array(info["nonfinite"], dtype=bool)
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = venv.step(action)
-        pos.append(info["position"])
-        ref.append(info["reference"])
-        err.append(info["tracking_error"])
-        torque.append(info["torque"])
-        nonfinite |= np.asarray(info["nonfinite"], dtype=bool)
-        if np.any(terminated | truncated):
-            break
-    venv.close()
-    pos, ref, torque = np.array(pos), np.array(ref), np.array(torque)
-    return [
-        {
-            "position": pos[:, i],
-            "reference": ref[:, i],
-            "torque": torque[:, i],
-            "dt": control_dt,
-            "nonfinite": bool(nonfinite[i]),
-        }
-        for i in range(len(seeds))
-    ]
-
-
-def run_single(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
-    """One episode per seed in a single env (for envs without a native vector env)."""
-    env = gym.make(env_id, task=task_argument(task), control_dt=control_dt, **env_kwargs)
-    out = []
-    for seed in seeds:
-        rec = rollout(env, policy, seed=int(seed))
-        out.append(
-            {
-                "position": rec["position"],
-                "reference": rec["reference"],
-                "torque": rec["torque"],
-                "dt": control_dt,
-                "nonfinite": bool(rec["nonfinite"]),
-            }
-        )
-    env.close()
-    return out
-
-
-def has_vector(env_id: str) -> bool:
-    return registry[env_id].vector_entry_point is not None
-
-
-def episode_metrics(rec: dict, task: str) -> dict[str, float]:
-    """Tracking, torque and (step task) step-response metrics of one recorded episode."""
-    out = tracking_metrics(rec["position"], rec["reference"])
-    out.update(torque_metrics(rec["torque"], rec["dt"]))
-    out["failed"] = bool(rec["nonfinite"] or not out["max_error"] < FAIL_ERROR)
-    if task == "step":
-        start, target = rec["position"][0], rec["reference"][0]
-        dist = float(np.linalg.norm(target - start))
-        toward = (rec["position"] - start) @ ((target - start) / dist)
-        time_s = np.arange(len(toward)) * rec["dt"]
-        sm = step_metrics(time_s, toward, dist)
-        out.update({k: sm[k] for k in ("rise_time", "overshoot", "settling_time")})
-    return out
+    if not (isinstance(cfg.seed_episodes, int) and cfg.seed_episodes >= 0):
+        raise ValueError(f"seed_episodes must be an integer >= 0, got {cfg.seed_episodes!r}")
 
 
 # -- the benchmark ----------------------------------------------------------------------------
@@ -211,8 +138,7 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
         policy = make_policy(name, env_id, dt, cfg.pretrained_dir)
         if policy is None:
             continue
-        runner = run_vector if has_vector(env_id) else run_single
-        records = runner(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
+        records = run_episodes(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
         for seed, rec in zip(cfg.seeds, records, strict=True):
             row = {
                 "env": env_id,
@@ -227,6 +153,21 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
         if cond == "nominal" and task == "paper_circle":
             traces[(env_id, dt, name)] = records[0]
     return rows, summarize(rows), traces
+
+
+def run_seed_study(cfg: Config) -> tuple[list[dict], list[dict]]:
+    """The training-seed study (:mod:`studies.seeds`) of the learned policies in ``cfg``."""
+    if not cfg.seed_episodes:
+        return [], []
+    combos = [
+        (algo, env_id, dt)
+        for algo, env_id, dt in available(cfg.pretrained_dir)
+        if algo.upper() in cfg.policies
+        and env_id in cfg.envs
+        and any(math.isclose(dt, c, rel_tol=1e-9) for c in cfg.control_dts)
+    ]
+    rows, found = seeds.run(combos, cfg.tasks, cfg.seed_episodes, cfg.pretrained_dir)
+    return rows, seeds.summarize(rows, found)
 
 
 def summarize(rows: list[dict]) -> list[dict]:
@@ -333,9 +274,13 @@ def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
     return "\n".join(lines)
 
 
-def write_outputs(out: Path, cfg: Config, rows, summary, traces) -> None:
+def write_outputs(out: Path, cfg: Config, rows, summary, traces, seed_study=((), ())) -> None:
     """Write the results; no wall-clock fields, so the same run gives the same files."""
     out.mkdir(parents=True, exist_ok=True)
+    seed_rows, seed_summary = seed_study
+    if seed_summary:
+        reports.write_json(out / "seeds.json", {"summary": seed_summary, "rows": seed_rows})
+        (out / "seeds.md").write_text(seeds.markdown(seed_summary, cfg.seed_episodes))
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k))
     reports.write_csv(out / "results.csv", rows, keys)
     reports.write_csv(out / "summary.csv", summary)
@@ -377,6 +322,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--pretrained-dir", help="directory of agents (default: shipped)")
+    parser.add_argument(
+        "--seed-episodes", type=int, help="episodes per task of the training-seed study (0: none)"
+    )
     ns = parser.parse_args(argv)
     cfg = QUICK if ns.quick else Config()
     changes: dict[str, Any] = {}
@@ -389,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
         changes["plots"] = False
     if ns.pretrained_dir:
         changes["pretrained_dir"] = ns.pretrained_dir
+    if ns.seed_episodes is not None:
+        changes["seed_episodes"] = ns.seed_episodes
     cfg = dataclasses.replace(cfg, **changes)
     try:
         check_config(cfg)
@@ -396,9 +346,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     start = time.time()
     rows, summary, traces = run(cfg, progress=not ns.no_progress)
+    seed_study = run_seed_study(cfg)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
-    write_outputs(Path(ns.out), cfg, rows, summary, traces)
+    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0
 

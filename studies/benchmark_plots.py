@@ -12,7 +12,8 @@ from baselines.metrics import rollout
 from sphere_env.trajectories import Step
 
 from . import plotting
-from .benchmark import Config, has_vector
+from .benchmark import Config
+from .episodes import has_vector
 from .policies import POLICIES, make_policy
 
 POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C4", "C5"), strict=True))

@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 from agents.envs import make_sb3_env  # noqa: E402
 from agents.pretrained import export_policy, policy_from_sb3  # noqa: E402
 from studies import benchmark as bm  # noqa: E402
+from studies import episodes  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +75,8 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
 
 def test_vector_and_single_rollouts_agree():
     policy = bm.make_policy("LQR", "SphereRoll-v1", 0.15)
-    vec = bm.run_vector("SphereRoll-v1", 0.15, "circle", [4, 5], policy, {})
-    single = bm.run_single("SphereRoll-v1", 0.15, "circle", [4, 5], policy, {})
+    vec = episodes.run_vector("SphereRoll-v1", 0.15, "circle", [4, 5], policy, {})
+    single = episodes.run_single("SphereRoll-v1", 0.15, "circle", [4, 5], policy, {})
     for v, s in zip(vec, single, strict=True):
         np.testing.assert_allclose(v["position"], s["position"], atol=1e-9)
         np.testing.assert_allclose(v["torque"], s["torque"], atol=1e-9)
@@ -93,7 +94,7 @@ def test_step_metrics_of_a_perfect_step():
         "dt": 0.1,
         "nonfinite": False,
     }
-    m = bm.episode_metrics(rec, "step")
+    m = episodes.episode_metrics(rec, "step")
     assert m["overshoot"] == 0 and m["settling_time"] == pytest.approx(t[3])
     assert m["rms_error"] == pytest.approx(0.2 * np.sqrt(3 / 11))
 
@@ -105,3 +106,57 @@ def test_bad_config_raises():
         bm.check_config(dataclasses.replace(bm.QUICK, policies=("MPC",)))
     with pytest.raises(ValueError, match="control_dts"):
         bm.check_config(dataclasses.replace(bm.QUICK, control_dts=(0.0,)))
+
+
+def test_seed_study_over_training_seeds(tmp_path):
+    """Two "training seeds" of one agent (the same weights): the study finds both, and its
+    paper-circle RMS is the exporter's single-env evaluation of that agent."""
+    import shutil
+
+    from agents import load_pretrained
+    from agents.pretrained import PRETRAINED_DIR, paper_circle_rms, training_seeds
+
+    stem = "ppo_SphereRoll-v1_dt0.1"
+    other = tmp_path / "seeds" / "seed7"
+    other.mkdir(parents=True)
+    for suffix in (".pt", ".json"):
+        shutil.copy(PRETRAINED_DIR / f"{stem}{suffix}", tmp_path)
+    shutil.copy(PRETRAINED_DIR / f"{stem}.pt", other)
+    meta = json.loads((PRETRAINED_DIR / f"{stem}.json").read_text())
+    meta["training"]["seed"] = 7
+    (other / f"{stem}.json").write_text(json.dumps(meta))
+    found = training_seeds("ppo", "SphereRoll-v1", 0.1, tmp_path)
+    assert [s for s, _ in found] == [0, 7]  # the shipped agent first
+    assert training_seeds("sac", "SphereRoll-v1", 0.1, tmp_path) == []  # nothing shipped
+
+    bm.main(
+        ["--quick", "--out", str(tmp_path / "out"), "--pretrained-dir", str(tmp_path),
+         "--no-progress", "--no-plots", "--no-robustness", "--seed-episodes", "3"]
+    )  # fmt: skip
+    doc = json.loads((tmp_path / "out" / "seeds.json").read_text())
+    by_task = {s["task"]: s for s in doc["summary"]}
+    assert set(by_task) == {"step", "paper_circle"}
+    step = by_task["step"]
+    assert step["training_seeds"] == [0, 7] and step["runs"] == 6 and step["std"] == 0.0
+    expected = paper_circle_rms(load_pretrained("ppo", directory=tmp_path))["paper_circle_rms_m"]
+    circle = by_task["paper_circle"]
+    assert circle["per_seed_rms"] == pytest.approx([expected] * 2, rel=1e-9)
+    assert circle["iqm"] == pytest.approx(expected, rel=1e-9)
+    assert circle["LQR_iqm"] > 0 and circle["LQR-tuned_iqm"] < circle["LQR_iqm"]
+    assert "0*:" in (tmp_path / "out" / "seeds.md").read_text()
+
+
+def test_iqm_and_its_bootstrap_interval():
+    from studies.seeds import iqm, iqm_interval
+
+    values = np.array([9.0, 1.0, 3.0, 2.0, 8.0, 4.0, 7.0, 5.0])
+    assert iqm(values) == pytest.approx(np.mean([3.0, 4.0, 5.0, 7.0]))  # middle half of 8
+    # The interval against a plain numpy percentile bootstrap of the same statistic.
+    rng = np.random.default_rng(1)
+    data = rng.lognormal(size=40)
+    resampled = data[rng.integers(0, len(data), size=(20000, len(data)))]
+    middle = np.sort(resampled, axis=1)[:, 10:30].mean(axis=1)
+    low, high = np.percentile(middle, [2.5, 97.5])
+    got_low, got_high = iqm_interval(data)
+    assert got_low == pytest.approx(low, rel=0.05) and got_high == pytest.approx(high, rel=0.05)
+    assert got_low < iqm(data) < got_high

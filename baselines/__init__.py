@@ -2,7 +2,8 @@
 
 - :class:`ComputedTorquePD`: the paper's feedback-linearizing PD (Sec. IV.A, eqs. 40-42);
 - :class:`FuzzyPD`: the paper's PD-type fuzzy controller in the same loop (Sec. IV.B, Table II);
-- :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1).
+- :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1);
+- :class:`MPC`: linear model predictive control per axis, the torque bound a hard constraint.
 
 ``baselines.metrics`` holds the step, tracking and torque metrics and :func:`rollout`;
 ``python -m studies.reproduce`` reproduces the paper's Section V.
@@ -19,11 +20,13 @@ from .computed_torque import ComputedTorquePD
 from .fuzzy import FuzzyPD
 from .lqr import LQR
 from .metrics import rollout, step_metrics, summarize, torque_metrics, tracking_metrics
+from .mpc import MPC
 
 __all__ = [
     "ComputedTorquePD",
     "FuzzyPD",
     "LQR",
+    "MPC",
     "rollout",
     "step_metrics",
     "summarize",

@@ -4,15 +4,20 @@
 
 Aims: FuzzyPD at least 100,000 fuzzy evaluations/s batched, one ``predict``
 within 50 us. scikit-fuzzy's ControlSystemSimulation on the same rule base is the reference.
+MPC: the time per ``predict`` along a closed-loop episode (so warm starts act as in use), one
+observation and a batch of 16, against the control period and against the LQR in the same run.
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
+import gymnasium as gym
 import numpy as np
 
-from baselines import LQR, ComputedTorquePD, FuzzyPD
+import sphere_env  # noqa: F401
+from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
 from baselines.fuzzy import LABELS, PEAKS, rule_table
 
 
@@ -64,7 +69,43 @@ def skfuzzy_seconds_per_eval(evals: int = 20) -> float | None:
     return best_of(run, 2) / evals
 
 
-def main() -> None:
+def episode_observations(control_dt: float, num_envs: int) -> np.ndarray:
+    """Observations along closed-loop episodes on random circles, shape (steps, num_envs, 14)."""
+    venv = gym.make_vec("SphereRoll-v1", num_envs=num_envs, task="circle", control_dt=control_dt)
+    obs, _ = venv.reset(seed=0)
+    policy, out = MPC(control_dt), [obs]
+    for _ in range(300):
+        obs, *_ = venv.step(policy.predict(obs)[0])
+        out.append(obs)
+    venv.close()
+    return np.array(out)
+
+
+def mpc_rows() -> None:
+    for control_dt in (0.01, 0.1, 0.15):
+        for num_envs in (1, 16):
+            seq = episode_observations(control_dt, num_envs)
+            seq = seq[:, 0] if num_envs == 1 else seq
+            times = {}
+            for name, policy in (("MPC", MPC(control_dt)), ("LQR", LQR(control_dt))):
+                start = time.perf_counter()
+                for obs in seq:
+                    policy.predict(obs)
+                times[name] = (time.perf_counter() - start) / len(seq)
+            mpc = MPC(control_dt)
+            what = "one observation" if num_envs == 1 else f"batch of {num_envs}"
+            print(
+                f"| MPC at {control_dt:g} s (horizon {mpc.horizon}), {what}: ms per predict "
+                f"(share of the control period; x LQR) | {times['MPC'] * 1e3:.3f} "
+                f"({times['MPC'] / control_dt:.2%}; {times['MPC'] / times['LQR']:.0f}x) |"
+            )
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        prog="python scripts/bench_baselines.py", description=__doc__.split("\n\n")[0]
+    )
+    parser.parse_args(argv)
     batch = observations(100_000)
     print("| measurement | value |")
     print("|---|---|")
@@ -90,6 +131,7 @@ def main() -> None:
             f"| FuzzyPD single predict speed-up over scikit-fuzzy (2 evaluations) | "
             f"{2 * ref / ours:,.0f}x |"
         )
+    mpc_rows()
 
 
 if __name__ == "__main__":

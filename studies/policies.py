@@ -7,6 +7,9 @@
 - ``LQR``: the discrete LQR with the baselines' default weights;
 - ``LQR-tuned``: the LQR with :data:`LQR_TUNED` weights, picked from a grid on the paper circle
   at 0.1 and 0.15 s;
+- ``MPC``: linear MPC with the torque bound as a constraint (its default weights, those of
+  ``LQR-tuned``), at control periods of at least :data:`MPC_MIN_DT` (at 1 ms its 60-step horizon
+  costs about 0.5 ms per step and covers only 60 ms);
 - ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
   drive the 3D robot too (the sim-to-sim gap).
 
@@ -19,7 +22,7 @@ from __future__ import annotations
 import math
 
 from agents import available, load_pretrained
-from baselines import LQR, ComputedTorquePD, FuzzyPD
+from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
 
 __all__ = [
     "CLASSICAL",
@@ -27,11 +30,12 @@ __all__ = [
     "POLICIES",
     "CT_TUNED",
     "LQR_TUNED",
+    "MPC_MIN_DT",
     "controller_model",
     "make_policy",
 ]
 
-CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned")
+CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "MPC")
 LEARNED = ("PPO", "SAC")
 POLICIES = CLASSICAL + LEARNED
 #: Tuned computed-torque gains.
@@ -41,6 +45,8 @@ LQR_TUNED = {
     "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
     "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
 }
+#: Shortest control period (s) the benchmark runs MPC at.
+MPC_MIN_DT = 0.01
 
 
 def controller_model(env_id: str) -> str:
@@ -61,6 +67,8 @@ def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
         return LQR(control_dt, model=model)
     if name == "LQR-tuned":
         return LQR(control_dt, model=model, **LQR_TUNED[model])
+    if name == "MPC":
+        return MPC(control_dt, model=model) if control_dt >= MPC_MIN_DT else None
     if name in LEARNED:
         agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
         key = (name.lower(), agent_env)

@@ -46,7 +46,15 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
         assert (tmp_path / name).stat().st_size > 0, name
     rows = list(csv.DictReader(open(tmp_path / "results.csv")))
     policies = {r["policy"] for r in rows}
-    assert policies == {"CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "PPO"}  # no SAC
+    assert policies == {
+        "CT-paper",
+        "CT-tuned",
+        "FuzzyPD",
+        "LQR",
+        "LQR-tuned",
+        "MPC",
+        "PPO",
+    }  # no SAC
     doc = json.loads((tmp_path / "results.json").read_text())
     assert {r["condition"] for r in doc["rows"]} == {"nominal", "disturbance"}
     lqr = [
@@ -103,7 +111,7 @@ def test_bad_config_raises():
     with pytest.raises(ValueError, match="tasks must be drawn from"):
         bm.check_config(dataclasses.replace(bm.QUICK, tasks=("spiral",)))
     with pytest.raises(ValueError, match="policies"):
-        bm.check_config(dataclasses.replace(bm.QUICK, policies=("MPC",)))
+        bm.check_config(dataclasses.replace(bm.QUICK, policies=("iLQR",)))
     with pytest.raises(ValueError, match="control_dts"):
         bm.check_config(dataclasses.replace(bm.QUICK, control_dts=(0.0,)))
 

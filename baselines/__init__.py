@@ -3,7 +3,9 @@
 - :class:`ComputedTorquePD`: the paper's feedback-linearizing PD (Sec. IV.A, eqs. 40-42);
 - :class:`FuzzyPD`: the paper's PD-type fuzzy controller in the same loop (Sec. IV.B, Table II);
 - :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1);
-- :class:`MPC`: linear model predictive control per axis, the torque bound a hard constraint.
+- :class:`MPC`: linear model predictive control per axis, the torque bound a hard constraint;
+- :func:`optimal_tracking`: the best open-loop torques for one episode (CasADi and IPOPT), the
+  limit no policy can beat.
 
 ``baselines.metrics`` holds the step, tracking and torque metrics and :func:`rollout`;
 ``python -m studies.reproduce`` reproduces the paper's Section V.
@@ -21,12 +23,14 @@ from .fuzzy import FuzzyPD
 from .lqr import LQR
 from .metrics import rollout, step_metrics, summarize, torque_metrics, tracking_metrics
 from .mpc import MPC
+from .optimal import optimal_tracking
 
 __all__ = [
     "ComputedTorquePD",
     "FuzzyPD",
     "LQR",
     "MPC",
+    "optimal_tracking",
     "rollout",
     "step_metrics",
     "summarize",

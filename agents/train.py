@@ -53,10 +53,12 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
 from sphere_env.checks import choice
+from sphere_env.cli import HelpFormatter
 
 from .algos import ALGOS, algorithm
 from .envs import TRAIN_TASKS, check_task, make_sb3_env
 from .hyperparameters import (
+    OWN_KEYS,
     action_scale,
     apply_overrides,
     load_hyperparams,
@@ -92,6 +94,9 @@ class Args:
         default=100_000, metadata={"help": "env steps between checkpoints (0: none)"}
     )
     resume: bool = field(default=False, metadata={"help": "go on from the latest checkpoint"})
+    overwrite: bool = field(
+        default=False, metadata={"help": "train into an --out folder that holds a run"}
+    )
     tensorboard: bool = field(default=False, metadata={"help": "TensorBoard logs in OUT/tb"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
     export: str | None = field(
@@ -111,7 +116,9 @@ def _field_type(annotation) -> type:
 def build_parser() -> argparse.ArgumentParser:
     """An argparse parser with one ``--flag`` per field of :class:`Args`."""
     parser = argparse.ArgumentParser(
-        prog="python -m agents.train", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m agents.train",
+        description=__doc__.split("\n\n")[0],
     )
     for f in dataclasses.fields(Args):
         flag = "--" + f.name.replace("_", "-")
@@ -154,6 +161,39 @@ def check_args(args: Args) -> None:
         raise ValueError(f"eval_episodes must be >= 1, got {args.eval_episodes!r}")
     if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
         raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
+    hp = apply_overrides(
+        load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
+    )
+    check_hyperparam_keys(args.algo, hp)
+    own, _ = resolve_hyperparams(hp, args.control_dt)
+    # The env checks control_dt, env kwargs and the rest: build one and throw it away.
+    make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt).close()
+    out = Path(args.out)
+    if args.resume and latest_checkpoint(out / "checkpoints") is None:
+        raise ValueError(
+            f"resume needs a checkpoint in {out / 'checkpoints'}, found none "
+            "(train with --checkpoint-freq > 0 first)"
+        )
+    if not args.resume and not args.overwrite and (out / "run.json").exists():
+        raise ValueError(
+            f"out={str(out)!r} holds a run already (run.json): pass --overwrite to replace it, "
+            "--resume to go on with it, or another --out"
+        )
+
+
+def check_hyperparam_keys(algo: str, hp: dict[str, Any]) -> None:
+    """Every key is an agents.train setting or an argument of the algorithm's constructor."""
+    import inspect
+
+    allowed = set(OWN_KEYS) | set(inspect.signature(algorithm(algo).__init__).parameters)
+    allowed -= {"self", "env", "policy", "seed", "device", "verbose", "tensorboard_log"}
+    allowed |= {"policy"}
+    unknown = sorted(set(hp) - allowed)
+    if unknown:
+        raise ValueError(
+            f"hyperparams keys must be settings of agents.train or arguments of {algo.upper()}: "
+            f"unknown {unknown}; allowed {sorted(allowed)}"
+        )
 
 
 class VecRewardScale(VecEnvWrapper):

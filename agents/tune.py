@@ -36,6 +36,7 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sphere_env.checks import choice
+from sphere_env.cli import HelpFormatter
 
 from .algos import ALGOS
 from .hyperparameters import apply_overrides, load_hyperparams, resolve_hyperparams
@@ -273,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m agents.tune",
         description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     d = TuneArgs(algo="ppo")
     add = parser.add_argument
@@ -290,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     add("--eval-episodes", type=int, default=d.eval_episodes, help="episodes per evaluation")
     add("--n-envs", type=int, default=None, help="override n_envs of the YAML")
     add("--seed", type=int, default=d.seed, help="training seed of every trial")
-    add("--sampler-seed", type=int, default=None, help="TPE sampler seed (default: random)")
+    add("--sampler-seed", type=int, default=None, help="TPE sampler seed (random)")
     add("--startup-trials", type=int, default=d.startup_trials, help="random trials first")
     add("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="fixed overrides")
     add("--best-file", default=None, help="best-parameter YAML (OUT/STUDY/best_ALGO.yml)")

@@ -19,6 +19,7 @@ import numpy as np
 import sphere_env  # noqa: F401
 from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
 from baselines.fuzzy import LABELS, PEAKS, rule_table
+from sphere_env.cli import HelpFormatter
 
 
 def best_of(fn, repeats: int = 5) -> float:
@@ -103,7 +104,9 @@ def mpc_rows() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
-        prog="python scripts/bench_baselines.py", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python scripts/bench_baselines.py",
+        description=__doc__.split("\n\n")[0],
     )
     parser.parse_args(argv)
     batch = observations(100_000)

@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 import sphere_env  # noqa: F401
+from sphere_env.cli import HelpFormatter
 
 
 def single_rate(env_id: str, seconds: float, **kwargs) -> float:
@@ -75,7 +76,9 @@ def startup_time() -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--seconds", type=float, default=2.0, help="time per measurement")
     args = parser.parse_args()
     warnings.simplefilter("ignore")

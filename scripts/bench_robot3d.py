@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 import sphere_env  # noqa: F401  (registers the envs)
+from sphere_env.cli import HelpFormatter
 
 CONTROL_DT = 0.01
 
@@ -59,7 +60,9 @@ def raw_rate(model, data, start_state, substeps: int, seconds: float, nstep: boo
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
     parser.add_argument("--rounds", type=int, default=11, help="alternating rounds")
     args = parser.parse_args()

@@ -13,7 +13,8 @@ both motor axes), ``obs_noise`` (Gaussian, std 0.005 in observation units: 5 mm,
 Metrics (``baselines.metrics``): RMS and maximum tracking error over the episode (sampled at the
 control instants, t = 0 included), control effort and peak torque, and for ``step`` the rise time,
 overshoot and 2 % settling time of the distance covered towards the target. Everything goes into
-``--out`` (default ``docs/benchmark``): ``results.csv`` (one row per episode), ``summary.csv``
+``--out`` (default ``runs/benchmark``; the figures in the docs are ``--out docs/benchmark``):
+``results.csv`` (one row per episode), ``summary.csv``
 (mean and worst over seeds), ``results.json`` (configuration, rows, summary), the plots
 ``paths.png``, ``step_responses.png``, ``errors.png``, and, where agents of several training
 seeds exist, the training-seed study (:mod:`studies.seeds`) in ``seeds.md`` and ``seeds.json``.
@@ -35,8 +36,9 @@ from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
 from agents import available
+from sphere_env.cli import HelpFormatter
 
-from . import reports, seeds
+from . import optimal, reports, seeds
 from .episodes import episode_metrics, run_episodes
 from .policies import CLASSICAL, CT_TUNED, LEARNED, LQR_TUNED, POLICIES, make_policy
 
@@ -69,6 +71,9 @@ class Config:
     pretrained_dir: str | None = None
     #: Episodes per random task in the training-seed study (:mod:`studies.seeds`); 0: none.
     seed_episodes: int = 10
+    #: Optimal-tracking references (:mod:`studies.optimal`): an ``optimal.json`` path, or
+    #: None for the shipped ones.
+    optimal_file: str | None = None
 
 
 QUICK = Config(
@@ -197,6 +202,50 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
+def optimal_rows(cfg: Config, summary: list[dict], reference_rows=None) -> list[dict]:
+    """Per (env, period, task) with references for all its seeds: the optimal RMS (mean over
+    the seeds) and each policy's mean RMS as a multiple of it (nominal plant)."""
+    refs = optimal.load(cfg.optimal_file) if reference_rows is None else reference_rows
+    out = []
+    cells = sorted(
+        {(s["env"], s["control_dt"], s["task"]) for s in summary if s["condition"] == "nominal"}
+    )
+    for env_id, dt, task in cells:
+        if task not in optimal.TASKS:
+            continue
+        task_seeds = (0,) if task == "paper_circle" else cfg.seeds
+        found = [optimal.lookup(refs, env_id, dt, task, seed) for seed in task_seeds]
+        if not found or any(r is None for r in found):
+            continue
+        best = float(np.mean([r["rms_error"] for r in found]))
+        entry = {"env": env_id, "control_dt": dt, "task": task, "optimal_rms": best}
+        for s in summary:
+            if (s["env"], s["control_dt"], s["task"], s["condition"]) == (
+                env_id,
+                dt,
+                task,
+                "nominal",
+            ):
+                entry[s["policy"]] = s["rms_error_mean"] / best
+        out.append(entry)
+    return out
+
+
+def optimal_markdown(rows: list[dict], policies) -> str:
+    lines = [
+        "| env | control_dt (s) | task | optimal (mm) | " + " | ".join(policies) + " |",
+        "|---|---|---|---|" + "---|" * len(policies),
+    ]
+    for r in rows:
+        cells = [f"{r[p]:.2f}x" if p in r and math.isfinite(r[p]) else "-" for p in policies]
+        lines.append(
+            f"| {r['env']} | {r['control_dt']:g} | {r['task']} | {1000 * r['optimal_rms']:.2f} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
 def best_by_family(summary: list[dict], task: str = "paper_circle") -> list[dict]:
     """Per (env, control_dt): the best classical and the best learned policy on ``task``."""
     cells: dict[tuple, dict] = defaultdict(dict)
@@ -262,6 +311,27 @@ def print_tables(summary: list[dict], policies) -> None:
         console.print(table)
 
 
+def print_optimal(rows: list[dict], policies) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    if not rows:
+        return
+    table = Table(title="RMS error as a multiple of the optimal open-loop tracking (nominal)")
+    for col in ("env", "dt s", "task", "optimal mm", *policies):
+        table.add_column(col, justify="left" if col in ("env", "task") else "right")
+    for r in rows:
+        cells = [f"{r[p]:.2f}x" if p in r and math.isfinite(r[p]) else "-" for p in policies]
+        table.add_row(
+            short_env(r["env"]),
+            f"{r['control_dt']:g}",
+            r["task"],
+            f"{1000 * r['optimal_rms']:.2f}",
+            *cells,
+        )
+    Console(width=max(120, Console().width)).print(table)
+
+
 def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
     """Markdown table of mean RMS (mm) on ``task``, nominal plant, one row per env and period."""
     lines = [
@@ -301,6 +371,10 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, seed_study=((),
         },
     )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
+    limits = optimal_rows(cfg, summary)
+    if limits:
+        reports.write_json(out / "optimal.json", limits)
+        (out / "optimal_table.md").write_text(optimal_markdown(limits, cfg.policies) + "\n")
     if cfg.plots:
         from .benchmark_plots import plot_all
 
@@ -309,19 +383,21 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, seed_study=((),
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m studies.benchmark", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m studies.benchmark",
+        description=__doc__.split("\n\n")[0],
     )
-    parser.add_argument("--out", default="docs/benchmark", help="output directory")
+    parser.add_argument("--out", default="runs/benchmark", help="output directory")
     parser.add_argument("--quick", action="store_true", help="a tiny grid (smoke test)")
     parser.add_argument("--envs", nargs="+", help=f"subset of {ENVS}")
     parser.add_argument("--control-dts", nargs="+", type=float, help="control periods, s")
     parser.add_argument("--tasks", nargs="+", help=f"subset of {TASKS}")
     parser.add_argument("--policies", nargs="+", help=f"subset of {POLICIES}")
-    parser.add_argument("--seeds", nargs="+", type=int, help="seeds (default 0 1 2)")
+    parser.add_argument("--seeds", nargs="+", type=int, help="evaluation seeds (all: 0 1 2)")
     parser.add_argument("--no-robustness", action="store_true", help="nominal plant only")
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--no-progress", action="store_true")
-    parser.add_argument("--pretrained-dir", help="directory of agents (default: shipped)")
+    parser.add_argument("--pretrained-dir", help="directory of agents (the shipped ones)")
     parser.add_argument(
         "--seed-episodes", type=int, help="episodes per task of the training-seed study (0: none)"
     )
@@ -349,6 +425,7 @@ def main(argv: list[str] | None = None) -> int:
     seed_study = run_seed_study(cfg)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
+    print_optimal(optimal_rows(cfg, summary), cfg.policies)
     write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0

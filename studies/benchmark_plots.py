@@ -11,7 +11,7 @@ from gymnasium.envs.registration import registry
 from baselines.metrics import rollout
 from sphere_env.trajectories import Step
 
-from . import plotting
+from . import optimal, plotting
 from .benchmark import Config
 from .episodes import has_vector
 from .policies import POLICIES, make_policy
@@ -32,6 +32,7 @@ def plot_all(out: Path, cfg: Config, summary, traces) -> None:
         ("paths.png", plot_paths),
         ("step_responses.png", plot_step_responses),
         ("errors.png", plot_errors),
+        ("optimal.png", plot_optimal),
     ):
         fig = make(cfg, summary, traces)
         if fig is not None:
@@ -140,4 +141,55 @@ def plot_errors(cfg: Config, summary, traces):
         "Paper circle: RMS tracking error per condition (log scale, capped at 10 m)", fontsize=9
     )
     fig.tight_layout()
+    return fig
+
+
+def plot_optimal(cfg: Config, summary, traces, seconds: float = 4.0):
+    """The paper circle's first seconds: the optimal open-loop tracking against the best policy
+    (error and both torques), one column per (env, period) with a reference."""
+    refs = optimal.load(cfg.optimal_file)
+    panels = []
+    for env_id, dt in sorted({(e, d) for (e, d, _) in traces}):
+        ref = optimal.lookup(refs, env_id, dt, "paper_circle", 0)
+        runs = {n: r for (e, d, n), r in traces.items() if (e, d) == (env_id, dt)}
+        if ref is None or not runs or "torque" not in ref:
+            continue
+        rms = {
+            n: np.sqrt(np.mean(np.sum((r["position"] - r["reference"]) ** 2, 1)))
+            for n, r in runs.items()
+        }
+        panels.append((env_id, dt, ref, min(rms, key=rms.get), runs))
+    if not panels:
+        return None
+    fig, axes = plotting.figure(3, len(panels), figsize=(3.4 * len(panels), 7.0), squeeze=False)
+    for col, (env_id, dt, ref, best, runs) in enumerate(panels):
+        n = int(round(seconds / dt))
+        t = np.arange(n + 1) * dt
+        opt_err = np.linalg.norm(np.array(ref["position"]) - np.array(ref["reference"]), axis=1)
+        rec = runs[best]
+        pol_err = np.linalg.norm(rec["position"] - rec["reference"], axis=1)
+        ax = axes[0][col]
+        ax.plot(t, 1000 * opt_err[: n + 1], "k", lw=1.2, label="optimal")
+        ax.plot(t, 1000 * pol_err[: n + 1], color=POLICY_COLORS[best], lw=1, label=best)
+        ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
+        ax.legend(fontsize=7)
+        for row, axis_name in ((1, "tau_x"), (2, "tau_y")):
+            ax = axes[row][col]
+            col_idx = row - 1
+            ax.step(t[:-1], np.array(ref["torque"])[:n, col_idx], "k", where="post", lw=1.2)
+            ax.step(
+                t[:-1], rec["torque"][:n, col_idx], color=POLICY_COLORS[best], where="post", lw=1
+            )
+            ax.set_ylim(-2.7, 2.7)
+            ax.set_ylabel(f"{axis_name} (N m)", fontsize=8)
+        axes[2][col].set_xlabel("t (s)", fontsize=8)
+        for row in range(3):
+            axes[row][col].tick_params(labelsize=7)
+    axes[0][0].set_ylabel("tracking error (mm)", fontsize=8)
+    fig.suptitle(
+        f"Paper circle from rest, first {seconds:g} s: optimal open-loop torques (black) "
+        "against the best policy",
+        fontsize=9,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig

@@ -15,12 +15,15 @@ import numpy as np
 
 import sphere_env  # noqa: F401
 from sphere_env import Obs
+from sphere_env.cli import HelpFormatter
 from sphere_env.trajectories import PAPER_CIRCLE
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m studies.demo", description="Roll SphereRoll once and print the error."
+        formatter_class=HelpFormatter,
+        prog="python -m studies.demo",
+        description="Roll SphereRoll once and print the error.",
     )
     parser.add_argument("--env", default="SphereRoll-v0", choices=["SphereRoll-v0"])
     parser.add_argument("--control-dt", type=float, default=0.01)

@@ -1,6 +1,7 @@
 """Reproduce the paper's Section V (Figs. 4, 8-19) and the same cases on the corrected model.
 
-``python -m studies.reproduce --out DIR`` (default ``docs/reproduce``) writes PNG figures,
+``python -m studies.reproduce --out DIR`` (default ``runs/reproduce``; the docs' figures are
+``--out docs/reproduce``) writes PNG figures,
 ``metrics.csv`` and ``metrics.md``. About a minute on two cores.
 
 All runs use the env at a 1 ms control step (RK4 at 1 ms) and simulate a slower controller by
@@ -24,6 +25,7 @@ import numpy as np
 
 from baselines import LQR, ComputedTorquePD, FuzzyPD
 from baselines.metrics import rollout, step_metrics, summarize
+from sphere_env.cli import HelpFormatter
 from sphere_env.dynamics import GROUND_SIGNS
 from sphere_env.params import SphereParams
 from sphere_env.trajectories import PAPER_CIRCLE, Step
@@ -434,10 +436,11 @@ def write_markdown(cases, rows: dict, path: Path, elapsed: float) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
         prog="python -m studies.reproduce",
         description="Reproduce the paper's Section V and the corrected-model comparison.",
     )
-    parser.add_argument("--out", default="docs/reproduce", help="output directory")
+    parser.add_argument("--out", default="runs/reproduce", help="output directory")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="metrics only")
     args = parser.parse_args(argv)

@@ -1,6 +1,7 @@
 """How accurate is the decoupled model? SphereRoll-v0 and -v1 against the 3D MuJoCo robot.
 
-Run ``python -m studies.validate --out DIR`` (default ``docs/validation``). It writes
+Run ``python -m studies.validate --out DIR`` (default ``runs/validation``; the docs' figures
+are ``--out docs/validation``). It writes
 
 - ``straight_line.csv``: one-torque runs from rest (the validation tests' cases): largest
   position and pendulum-angle differences of v1 and v0 from the 3D robot, slip and energy
@@ -30,6 +31,7 @@ import numpy as np
 
 import baselines
 from sphere_env.analysis import radius_of_curvature
+from sphere_env.cli import HelpFormatter
 from sphere_env.dynamics import GROUND_SIGNS, ground_velocity
 from sphere_env.params import SphereParams
 from sphere_env.robot3d import SphereRoll3DEnv
@@ -407,15 +409,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m studies.validate",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--out",
-        default=os.path.join("docs", "validation"),
-        help="output directory (default docs/validation)",
+        default=os.path.join("runs", "validation"),
+        help="output directory",
     )
     parser.add_argument(
-        "--time", type=float, default=3.0, help="duration of the decoupling runs, s (default 3)"
+        "--time", type=float, default=3.0, help="duration of the decoupling runs, s"
     )
     args = parser.parse_args(argv)
     if not (math.isfinite(args.time) and 0.0 < args.time <= 60.0):

@@ -1,5 +1,6 @@
 """agents.train: smoke runs, determinism, resume after an interruption, argument checks."""
 
+import dataclasses
 import shlex
 
 import numpy as np
@@ -180,3 +181,33 @@ def test_reward_shaping_adds_squared_error_and_scales():
     err = np.array([i["tracking_error"] for i in infos])
     assert np.all(err > 0.05)
     np.testing.assert_allclose(r1, 3.0 * (r0 - 0.1 * 50.0 * err**2), rtol=1e-5)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--env", "SphereRoll3D-v0"], "env must be one of"),
+        (["--control-dt", "0.0155"], "control_dt must be a whole multiple"),
+        (["--hyperparams", "lerning_rate=1e-3"], "unknown ['lerning_rate']"),
+        (["--resume"], "resume needs a checkpoint"),
+    ],
+)
+def test_bad_arguments_are_one_line_errors_before_anything_is_written(
+    tmp_path, capsys, extra, message
+):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exc:
+        tr.main(["--algo", "ppo", "--out", str(out), *extra])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("python -m agents.train: error:")
+    assert not out.exists()  # no run folder left behind
+
+
+def test_an_existing_run_is_not_overwritten_unless_asked(tmp_path):
+    args = _args(tmp_path, "ppo", eval_freq=0, checkpoint_freq=0)
+    tr.train(args)
+    with pytest.raises(ValueError, match="holds a run already"):
+        tr.check_args(args)
+    tr.check_args(dataclasses.replace(args, overwrite=True))

@@ -35,6 +35,7 @@ import numpy as np
 from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
+from sphere_env.config import EnvConfig, substeps
 from agents import available
 from sphere_env.cli import HelpFormatter
 
@@ -105,8 +106,12 @@ def check_config(cfg: Config) -> None:
     for dt in (*cfg.control_dts, *cfg.robust_dts):
         if not (isinstance(dt, (int, float)) and dt > 0 and math.isfinite(dt)):
             raise ValueError(f"control_dts must be times in (0, inf) s, got {dt!r}")
+        substeps(dt, EnvConfig.physics_dt)  # a whole number of physics steps, or ValueError
     if not cfg.seeds:
         raise ValueError("seeds must hold at least one seed")
+    for seed in cfg.seeds:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seeds must be integers >= 0, got {seed!r}")
     if not (isinstance(cfg.seed_episodes, int) and cfg.seed_episodes >= 0):
         raise ValueError(f"seed_episodes must be an integer >= 0, got {cfg.seed_episodes!r}")
 
@@ -407,6 +412,13 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("envs", "control_dts", "tasks", "policies", "seeds"):
         if getattr(ns, name):
             changes[name] = tuple(getattr(ns, name))
+    # The robustness grid follows the nominal one where the user narrowed it.
+    if ns.envs:
+        changes["robust_envs"] = tuple(e for e in ns.envs if e in cfg.robust_envs)
+    if ns.control_dts:
+        changes["robust_dts"] = tuple(ns.control_dts)
+    if ns.tasks:
+        changes["robust_tasks"] = tuple(ns.tasks)
     if ns.no_robustness:
         changes["conditions"] = ()
     if ns.no_plots:

@@ -168,3 +168,33 @@ def test_iqm_and_its_bootstrap_interval():
     got_low, got_high = iqm_interval(data)
     assert got_low == pytest.approx(low, rel=0.05) and got_high == pytest.approx(high, rel=0.05)
     assert got_low < iqm(data) < got_high
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--control-dts", "0.0155"], "control_dt must be a whole multiple"),
+        (["--seeds", "-1"], "seeds must be integers >= 0"),
+        (["--envs", "SphereRoll-v9"], "envs must be drawn from"),
+    ],
+)
+def test_bad_arguments_are_one_line_errors(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit) as exc:
+        bm.main([*argv, "--out", str(tmp_path / "out"), "--no-progress"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_robustness_grid_follows_the_nominal_one(tmp_path):
+    out = tmp_path / "out"
+    argv = ["--envs", "SphereRoll-v1", "--control-dts", "0.15", "--tasks", "step"]
+    bm.main([*argv, "--policies", "LQR", "--seeds", "0", "--out", str(out), "--no-plots",
+             "--no-progress", "--seed-episodes", "0"])  # fmt: skip
+    rows = json.loads((out / "results.json").read_text())["rows"]
+    assert {(r["env"], r["control_dt"], r["task"]) for r in rows} == {
+        ("SphereRoll-v1", 0.15, "step")
+    }
+    assert {r["condition"] for r in rows} == {"nominal", "mass+20%", "mass-20%", "disturbance",
+                                              "obs_noise"}  # fmt: skip

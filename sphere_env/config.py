@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from . import checks
+from .dynamics import max_physics_dt
 from .params import SphereParams, as_params
 from .trajectories import Circle, as_trajectory
 
@@ -48,7 +49,8 @@ class EnvConfig:
         A randomized task or a path ``traj(t) -> (position, velocity, acceleration)``.
     control_dt, physics_dt : float
         Control period and RK4 (or MuJoCo) step in s; ``control_dt`` must be a whole multiple
-        of ``physics_dt``.
+        of ``physics_dt``, and ``physics_dt`` at most ``dynamics.max_physics_dt(params)``
+        (0.2 / omega_p, 0.020 s for the paper's robot), where RK4 stays accurate.
     episode_time : float or None
         Episode length in s, rounded up to whole control steps; ``None``: 10 s for steps,
         lines and custom paths, 20 s for circles.
@@ -90,6 +92,12 @@ class EnvConfig:
         params = as_params(self.params)
         control_dt = checks.positive_time(self.control_dt, "control_dt")
         physics_dt = checks.positive_time(self.physics_dt, "physics_dt")
+        limit = max_physics_dt(params)
+        if physics_dt > limit:
+            raise ValueError(
+                f"physics_dt must be in (0, {limit:.4g}] s for these params (a fifth of the "
+                f"pendulum's 1 / omega_p, where RK4 stays accurate), got {physics_dt!r}"
+            )
         n_sub = substeps(control_dt, physics_dt)
         episode_time = self.episode_time
         if episode_time is None:

@@ -42,6 +42,9 @@ __all__ = [
     "accelerations",
     "energy",
     "rk4_step",
+    "max_physics_dt",
+    "MAX_POSITION",
+    "MAX_RATE",
     "ground_position",
     "ground_velocity",
 ]
@@ -52,6 +55,17 @@ MODELS = ("paper", "rolling")
 #: Ground frame of each model: ``x = sign_x R phi``, ``y = sign_y R theta`` (eqs. 6, 8 for the
 #: printed model; rolling without slip for the corrected one).
 GROUND_SIGNS = {"paper": (1.0, -1.0), "rolling": (-1.0, 1.0)}
+
+#: Physical bounds of the state: a rolling angle that puts the robot farther than MAX_POSITION
+#: (m) from the origin, or any rate above MAX_RATE (rad/s), is treated like a non-finite state
+#: (the integration has blown up; no real robot gets there).
+MAX_POSITION = 1.0e3
+MAX_RATE = 1.0e4
+#: Largest RK4 step as a fraction of the pendulum's period: ``physics_dt <= RK4_STEP_FRACTION /
+#: omega_p`` with ``omega_p = sqrt(mp g l / (mp l^2 + Ip))`` (0.020 s for the paper's robot).
+#: There the RK4 error over a 20 s paper-circle episode stays below 2e-5 m and 2e-4 rad
+#: (against a 0.1 ms reference); at twice the step it is 25 times larger.
+RK4_STEP_FRACTION = 0.2
 
 # Layout of the constants vector handed to the kernels.
 K_A, K_D, K_B, K_MGL, K_SIGMA, K_KAPPA, K_R, K_GX, K_GY = range(9)
@@ -150,7 +164,21 @@ def integrate_row(state, out, tau_x, tau_y, h, n, k):
     for j in range(8):
         if not math.isfinite(out[j]):
             return False
+    max_angle = MAX_POSITION / k[K_R]
+    if abs(out[THETA]) > max_angle or abs(out[PHI]) > max_angle:
+        return False
+    for j in range(DTHETA, DBETA + 1):
+        if abs(out[j]) > MAX_RATE:
+            return False
     return True
+
+
+def max_physics_dt(params: SphereParams | None = None) -> float:
+    """The largest ``physics_dt`` (s) the envs accept: ``RK4_STEP_FRACTION / omega_p``."""
+    params = as_params(params)
+    mp, length = params.pendulum_mass, params.pendulum_length
+    omega = math.sqrt(mp * params.gravity * length / (mp * length**2 + params.pendulum_inertia))
+    return RK4_STEP_FRACTION / omega
 
 
 @numba.njit(cache=True)

@@ -99,8 +99,10 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
 
     Truncated after ``episode_time`` s (rounded up to whole control steps); defaults 10 s for
     ``"step"``, ``"line"`` and custom paths, 20 s for ``"circle"`` and ``Circle``. Terminated
-    only if the integration stops being finite: the state is then kept at its last finite value
-    and ``info["nonfinite"]`` is True. No NaN or inf reaches the caller.
+    only if the integration blows up: a non-finite state, or one beyond the physical bounds
+    (``dynamics.MAX_POSITION`` = 1e3 m from the origin, ``dynamics.MAX_RATE`` = 1e4 rad/s).
+    The state is then kept at its last good value and ``info["nonfinite"]`` is True. No NaN or
+    inf reaches the caller.
 
     ``info`` on reset and every step: ``time`` (s), ``q`` (4), ``qd`` (4), ``position`` (2, m),
     ``reference`` (2, m), ``tracking_error`` (m), ``torque`` (2, the motor torque applied after

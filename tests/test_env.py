@@ -360,3 +360,50 @@ def test_any_finite_action_keeps_output_in_bounds():
             assert np.all(np.abs(info["torque"]) <= 2.5)
 
     check()
+
+
+@pytest.mark.parametrize("state_index, value", [(4, 2e4), (7, -2e4), (2, 1.2e3 / 0.2)])
+def test_a_state_beyond_the_physical_bounds_terminates_like_a_nonfinite_one(state_index, value):
+    """Rates above 1e4 rad/s or a robot 1e3 m away: the integration has blown up."""
+    env = SphereRollEnv(model="rolling")
+    start = np.zeros(8)
+    start[state_index] = value
+    env.reset(seed=0, options={"initial_state": start})
+    _, _, terminated, _, info = env.step(np.zeros(2))
+    assert terminated and info["nonfinite"]
+    np.testing.assert_array_equal(env.state, start)
+
+
+def test_physics_dt_is_bounded_where_rk4_stays_accurate():
+    """At the largest accepted physics_dt the env's RK4 matches a DOP853 solution (rtol 1e-11)
+    of the same zero-order-hold torques over the 20 s paper circle to 5e-5 m; five times larger
+    (through ``rk4_step``, as the env refuses it) it is off by more than 1 mm."""
+    from scipy.integrate import solve_ivp
+
+    from baselines import LQR, rollout
+    from sphere_env.dynamics import accelerations, max_physics_dt
+    from sphere_env.trajectories import PAPER_CIRCLE
+
+    with pytest.raises(ValueError, match=r"physics_dt must be in \(0, 0.0201"):
+        gym.make("SphereRoll-v1", physics_dt=0.5, control_dt=1.0)
+    dt = 0.1
+    physics_dt = dt / math.ceil(dt / max_physics_dt())  # the largest accepted step dividing 0.1
+    env = gym.make("SphereRoll-v1", task=PAPER_CIRCLE, control_dt=dt, physics_dt=physics_dt)
+    torques = rollout(env, LQR(dt), seed=0)["torque"]
+    env.reset(seed=0)
+    exact = coarse = env.unwrapped.state
+    worst_env = worst_coarse = 0.0
+    for tau in torques:
+        env.step(tau / 2.5)
+        exact = solve_ivp(
+            lambda t, x, u=tau: np.concatenate([x[4:], accelerations(x, u, model="rolling")]),
+            (0.0, dt), exact, method="DOP853", rtol=1e-11, atol=1e-12,
+        ).y[:, -1]  # fmt: skip
+        coarse = rk4_step(coarse, tau, 5 * physics_dt, 1, model="rolling")
+        radius = 0.2
+        worst_env = max(
+            worst_env, radius * np.abs(env.unwrapped.state[[0, 2]] - exact[[0, 2]]).max()
+        )
+        worst_coarse = max(worst_coarse, radius * np.abs(coarse[[0, 2]] - exact[[0, 2]]).max())
+    assert worst_env < 5e-5
+    assert worst_coarse > 1e-3

@@ -32,11 +32,12 @@ from .lqr import _weights, discrete_axis_model, lqr_gain
 
 __all__ = ["MPC", "DEFAULT_HORIZON_TIME"]
 
-#: Default state weights on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)`` per model:
-#: those of the benchmark's tuned LQR, which saturate the torque at the start from rest.
-#: Heavier weights or a lighter torque weight gain < 1 % on the paper circle on the rolling
-#: model and make the printed model diverge at 0.15 s (its linearization is poorer there).
-DEFAULT_STATE_WEIGHTS = {"rolling": (300.0, 0.0, 5.0, 0.1), "paper": (100.0, 0.0, 3.0, 0.1)}
+#: Default state weights on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)`` per model,
+#: with a torque weight of 1. Rolling model: those of the benchmark's tuned LQR, which saturate
+#: the torque at the start from rest; heavier ones gain < 1 % on the paper circle. Printed
+#: model: the LQR's defaults; heavier ones track its circle better but diverge on 0.3-0.5 m
+#: steps at 0.15 s (as the tuned LQR does there).
+DEFAULT_STATE_WEIGHTS = {"rolling": (300.0, 0.0, 5.0, 0.1), "paper": (10.0, 0.0, 1.0, 0.1)}
 DEFAULT_TORQUE_WEIGHT = 1.0
 #: Default prediction horizon (s), at most :data:`MAX_DEFAULT_STEPS` control steps.
 DEFAULT_HORIZON_TIME = 1.5

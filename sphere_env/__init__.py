@@ -30,13 +30,12 @@ __version__ = "0.1.0"
 # v1. Silence only Gymnasium's "out of date" notice for it.
 warnings.filterwarnings("ignore", message=r".*SphereRoll-v0 is out of date.*")
 
-for _id, _model in (("SphereRoll-v0", "paper"), ("SphereRoll-v1", "rolling")):
-    if _id not in registry:
+for _version in ("v0", "v1"):
+    if f"SphereRoll-{_version}" not in registry:
         register(
-            id=_id,
-            entry_point="sphere_env.sphere_roll:SphereRollEnv",
-            vector_entry_point="sphere_env.vector:SphereRollVectorEnv",
-            kwargs={"model": _model},
+            id=f"SphereRoll-{_version}",
+            entry_point=f"sphere_env.registration:make_{_version}",
+            vector_entry_point=f"sphere_env.registration:make_vec_{_version}",
         )
 
 # The full 3D robot needs the optional [mujoco] extra.

@@ -35,9 +35,9 @@ import numpy as np
 from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
-from sphere_env.config import EnvConfig, substeps
 from agents import available
 from sphere_env.cli import HelpFormatter
+from sphere_env.config import EnvConfig, substeps
 
 from . import optimal, reports, seeds
 from .episodes import episode_metrics, run_episodes

@@ -7,9 +7,10 @@
 - ``LQR``: the discrete LQR with the baselines' default weights;
 - ``LQR-tuned``: the LQR with :data:`LQR_TUNED` weights, picked from a grid on the paper circle
   at 0.1 and 0.15 s;
-- ``MPC``: linear MPC with the torque bound as a constraint (its default weights, those of
-  ``LQR-tuned``), at control periods of at least :data:`MPC_MIN_DT` (at 1 ms its 60-step horizon
-  costs about 0.5 ms per step and covers only 60 ms);
+- ``MPC``: linear MPC with the torque bound as a constraint (its default weights: those of
+  ``LQR-tuned`` on the rolling model, of ``LQR`` on the printed one, torque weight 1), at
+  control periods of at least :data:`MPC_MIN_DT` (at 1 ms its 60-step horizon costs about
+  0.5 ms per step and covers only 60 ms);
 - ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
   drive the 3D robot too (the sim-to-sim gap).
 

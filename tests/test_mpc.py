@@ -100,6 +100,17 @@ def test_tracks_the_paper_circle_at_least_as_well_as_the_default_lqr(env_id, con
     assert mpc.solver_failures == 0
 
 
+@pytest.mark.parametrize("control_dt", [0.1, 0.15])
+def test_random_steps_on_the_printed_model_do_not_diverge(control_dt):
+    venv = gym.make_vec("SphereRoll-v0", num_envs=6, task="step", control_dt=control_dt)
+    obs, info = venv.reset(seed=list(range(6)))
+    mpc, worst = MPC(control_dt, model="paper"), 0.0
+    for _ in range(venv.max_steps):
+        obs, _, _, _, info = venv.step(mpc.predict(obs)[0])
+        worst = max(worst, float(np.max(info["tracking_error"])))
+    assert worst < 0.6  # the steps are at most 0.5 m
+
+
 def test_a_batch_gives_the_single_observations_actions():
     mpc = MPC(0.1)
     obs = _observations(5, 0.1, seed=1)

@@ -70,3 +70,14 @@ def test_action_scale_reaches_env_and_exported_policy():
     scaled = PretrainedPolicy(actor, {**meta, "action_scale": 0.4})
     obs = np.linspace(-1, 1, 28).reshape(2, 14).astype(np.float32)
     np.testing.assert_allclose(scaled.predict(obs)[0], 0.4 * plain.predict(obs)[0], rtol=1e-6)
+
+
+def test_the_id_fixes_the_model():
+    import gymnasium as gym
+
+    with pytest.raises(ValueError, match="use SphereRoll-v0 for model='paper'"):
+        gym.make("SphereRoll-v1", model="paper")
+    with pytest.raises(ValueError, match="model is set by the id"):
+        gym.make_vec("SphereRoll-v0", num_envs=2, model="rolling")
+    assert gym.make("SphereRoll-v1", model="rolling").unwrapped.model == "rolling"
+    assert gym.make_vec("SphereRoll-v0", num_envs=2).model == "paper"

@@ -1,0 +1,47 @@
+"""Entry points of the registered ids: each id fixes its model.
+
+``gym.make("SphereRoll-v1", model="paper")`` would otherwise build the printed model under the
+corrected model's id; these entry points refuse a ``model`` that contradicts the id (the same
+one is accepted). ``SphereRollEnv(model=...)`` stays the way to choose the model freely.
+"""
+
+from __future__ import annotations
+
+from .sphere_roll import SphereRollEnv
+
+__all__ = ["MODEL_OF_ID", "make_v0", "make_v1", "make_vec_v0", "make_vec_v1"]
+
+#: The model each registered id stands for.
+MODEL_OF_ID = {"SphereRoll-v0": "paper", "SphereRoll-v1": "rolling"}
+
+
+def _model(env_id: str, kwargs: dict) -> str:
+    model = MODEL_OF_ID[env_id]
+    given = kwargs.pop("model", model)
+    if given != model:
+        others = [i for i, m in MODEL_OF_ID.items() if m == given]
+        hint = f"; use {others[0]} for model={given!r}" if others else ""
+        raise ValueError(
+            f"model is set by the id: {env_id} has model={model!r}, got {given!r}{hint}"
+        )
+    return model
+
+
+def make_v0(**kwargs) -> SphereRollEnv:
+    return SphereRollEnv(model=_model("SphereRoll-v0", kwargs), **kwargs)
+
+
+def make_v1(**kwargs) -> SphereRollEnv:
+    return SphereRollEnv(model=_model("SphereRoll-v1", kwargs), **kwargs)
+
+
+def make_vec_v0(num_envs: int = 1, **kwargs):
+    from .vector import SphereRollVectorEnv
+
+    return SphereRollVectorEnv(num_envs, model=_model("SphereRoll-v0", kwargs), **kwargs)
+
+
+def make_vec_v1(num_envs: int = 1, **kwargs):
+    from .vector import SphereRollVectorEnv
+
+    return SphereRollVectorEnv(num_envs, model=_model("SphereRoll-v1", kwargs), **kwargs)

@@ -299,6 +299,7 @@ def export_run(
         "timesteps": record["timesteps"],
         "wall_time_s": record["wall_time_s"],
         "task": record["args"]["task"],
+        "env_kwargs": record["args"].get("env_kwargs", []),
         "hyperparams": record["hyperparams"],
         "gamma": record["gamma"],
         "n_envs": record["n_envs"],

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 import torch
+import yaml
 from stable_baselines3.common.callbacks import (
     BaseCallback,
     CallbackList,
@@ -81,6 +82,13 @@ class Args:
     out: str = field(default="runs/train", metadata={"help": "run directory"})
     hyperparams: list[str] = field(
         default_factory=list, metadata={"help": "overrides key=value (YAML values)"}
+    )
+    env_kwargs: list[str] = field(
+        default_factory=list,
+        metadata={
+            "help": "env arguments key:value (YAML values), e.g. episode_time:15",
+            "metavar": "KEY:VALUE",
+        },
     )
     hyperparams_file: str | None = field(
         default=None, metadata={"help": "YAML file (default agents/hyperparams/<algo>.yml)"}
@@ -127,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
         if kind is bool:
             kwargs.update(action=argparse.BooleanOptionalAction, default=f.default)
         elif typing.get_origin(kind) is list:
-            kwargs.update(nargs="*", default=[], metavar="KEY=VALUE")
+            kwargs.update(nargs="*", default=[], metavar=f.metadata.get("metavar", "KEY=VALUE"))
         else:
             kwargs["type"] = kind
             if f.default is dataclasses.MISSING:
@@ -167,7 +175,7 @@ def check_args(args: Args) -> None:
     check_hyperparam_keys(args.algo, hp)
     own, _ = resolve_hyperparams(hp, args.control_dt)
     # The env checks control_dt, env kwargs and the rest: build one and throw it away.
-    make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt).close()
+    make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args)).close()
     out = Path(args.out)
     if args.resume and latest_checkpoint(out / "checkpoints") is None:
         raise ValueError(
@@ -179,6 +187,19 @@ def check_args(args: Args) -> None:
             f"out={str(out)!r} holds a run already (run.json): pass --overwrite to replace it, "
             "--resume to go on with it, or another --out"
         )
+
+
+def env_kwargs(args: Args) -> dict[str, Any]:
+    """``--env-kwargs key:value ...`` as a dict (values parsed as YAML, as rl-zoo3 reads them)."""
+    out: dict[str, Any] = {}
+    for item in args.env_kwargs:
+        key, sep, value = item.partition(":")
+        if not sep or not key:
+            raise ValueError(f"env_kwargs must be key:value items, got {item!r}")
+        if key in ("task", "control_dt"):
+            raise ValueError(f"env_kwargs must not set {key}: use --{key.replace('_', '-')}")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def check_hyperparam_keys(algo: str, hp: dict[str, Any]) -> None:
@@ -251,7 +272,7 @@ class VecActionScale(VecEnvWrapper):
 
 
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
-    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt)
+    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **env_kwargs(args))
     scale = action_scale(own)
     if scale != 1.0:
         env = VecActionScale(env, scale)

@@ -151,6 +151,8 @@ def rollout(
     env : gymnasium.Env
         A ``SphereRoll`` env (``gym.make`` or the class); wrappers are fine.
     policy : object with ``predict(obs) -> (action, state)`` or a callable ``obs -> action``
+        One with a ``control_dt`` attribute (LQR, MPC, shipped agents) must have been made
+        for the env's ``control_dt`` x ``hold``, else ``ValueError``.
     seed, options : passed to ``env.reset``.
     hold : int
         Query the policy every ``hold`` env steps and hold its action in between (sample and
@@ -169,6 +171,18 @@ def rollout(
         ``nonfinite`` (bools, as 0-d arrays) and ``max_torque``.
     """
     hold = integer(hold, "hold")
+    designed = getattr(policy, "control_dt", None)
+    period = getattr(env.unwrapped, "control_dt", None)
+    if (
+        designed is not None
+        and period is not None
+        and not math.isclose(designed, period * hold, rel_tol=1e-9)
+    ):
+        raise ValueError(
+            f"policy control_dt ({designed:g} s) must be the env's control_dt x hold "
+            f"({period:g} s x {hold} = {period * hold:g} s): the policy was made for another "
+            "control period"
+        )
     predict = policy.predict if hasattr(policy, "predict") else None
     obs, info = env.reset(seed=seed, options=options)
     keys = ("time", "position", "reference", "tracking_error", "q", "qd")

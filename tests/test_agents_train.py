@@ -211,3 +211,17 @@ def test_an_existing_run_is_not_overwritten_unless_asked(tmp_path):
     with pytest.raises(ValueError, match="holds a run already"):
         tr.check_args(args)
     tr.check_args(dataclasses.replace(args, overwrite=True))
+
+
+def test_env_kwargs_reach_the_training_and_evaluation_envs(tmp_path):
+    args = _args(tmp_path, "ppo", checkpoint_freq=0, env_kwargs=["episode_time:0.6"])
+    tr.train(args)
+    lengths = np.load(tmp_path / "run" / "evaluations.npz")["ep_lengths"]
+    assert np.all(lengths == 4)  # ceil(0.6 s / 0.15 s) steps, not the default 10-20 s
+    for bad, message in (
+        (["task:line"], "use --task"),
+        (["novalue"], "key:value"),
+        (["masss:3"], "unknown env argument"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            tr.check_args(_args(tmp_path, "ppo", "other", env_kwargs=bad))

@@ -81,3 +81,18 @@ def test_the_id_fixes_the_model():
         gym.make_vec("SphereRoll-v0", num_envs=2, model="rolling")
     assert gym.make("SphereRoll-v1", model="rolling").unwrapped.model == "rolling"
     assert gym.make_vec("SphereRoll-v0", num_envs=2).model == "paper"
+
+
+def test_a_policy_made_for_another_control_period_is_refused():
+    import gymnasium as gym
+
+    from agents import load_pretrained
+    from baselines import LQR, rollout
+
+    env = gym.make("SphereRoll-v1", control_dt=0.15)
+    with pytest.raises(ValueError, match=r"policy control_dt \(0.1 s\) must be the env's"):
+        rollout(env, LQR(0.1))
+    with pytest.raises(ValueError, match="another control period"):
+        rollout(env, load_pretrained("ppo", "SphereRoll-v1", 0.1))
+    fine = gym.make("SphereRoll-v1", control_dt=0.01)
+    assert rollout(fine, LQR(0.1), hold=10, max_steps=20)["dt"] == 0.01  # sample and hold

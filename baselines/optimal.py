@@ -11,9 +11,11 @@ on the env's own nonlinear model (eqs. 29-32 in its variant) and integrator: ``F
 ``control_dt / physics_dt`` classical RK4 steps, as in the env. The two decoupled axes share
 no variable and the squared error is the sum of the two axes' squared errors, so each axis is
 its own problem. Each is transcribed by multiple shooting at the control period and solved with
-CasADi and IPOPT, warm-started from the best of the classical policies (the states and torques
-of its closed-loop episode); if IPOPT ends worse than that warm start, the warm start is kept,
-so the result is never worse than any of those policies.
+CasADi and IPOPT, warm-started from the classical policies' closed-loop episodes (states and
+torques of the tuned LQR, the MPC and the LQR); the best IPOPT result per axis is kept, or a
+policy's own torques where none beats them, so the result is never worse than any of those
+policies. The problem is not convex, so this is the best local optimum found, not a proven
+global one.
 
 The bound holds for open-loop torque sequences on the nominal plant, which is every causal
 policy's reach too: no policy can beat it on the same episode.
@@ -170,6 +172,7 @@ def optimal_tracking(
     seed: int | None = 0,
     max_iter: int = 300,
     tol: float = 1e-8,
+    starts: int = 3,
 ) -> dict[str, Any]:
     """The torque sequence with the least RMS tracking error over one episode.
 
@@ -189,6 +192,10 @@ def optimal_tracking(
         The reset seed (it only matters for random tasks).
     max_iter, tol : int, float
         IPOPT's iteration limit and tolerance.
+    starts : int
+        IPOPT runs per axis, from the torques of the ``starts`` best policies (1 to 3). The
+        problem is not convex: different starts can end in different local optima (on the
+        printed model's steps up to 15 % apart), and the best is kept.
 
     Returns
     -------
@@ -198,8 +205,10 @@ def optimal_tracking(
         episode_time=episode_time, params=params)`` from ``reset(seed=seed)``; ``rms`` (m): the
         RMS error at the control instants (t = 0 included) of those actions on the env's model;
         ``max_error`` (m); ``position``, ``reference`` (N + 1, 2) and ``state`` (N + 1, 8);
-        ``warm_start`` (the policy started from) and ``warm_start_rms``; ``status`` (IPOPT's
-        return status per axis, or ``"warm start kept"``); ``wall_time_s``.
+        ``warm_start`` (per axis, the policy whose torques the kept solution started from) and
+        ``warm_start_rms`` (the best policy's RMS); ``policy_rms`` (every tried policy's);
+        ``status`` (per axis, IPOPT's return status of the kept solution, or ``"warm start"``
+        where no IPOPT run beat the policy's own torques); ``wall_time_s``.
     """
     import gymnasium as gym
 
@@ -212,6 +221,8 @@ def optimal_tracking(
         )
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    if isinstance(starts, bool) or starts not in (1, 2, 3):
+        raise ValueError(f"starts must be 1, 2 or 3, got {starts!r}")
     start = time.perf_counter()
     kwargs = {} if params is None else {"params": params}
     env = gym.make(
@@ -221,46 +232,65 @@ def optimal_tracking(
     model, limit = base.model, base.params.max_torque
     k = model_constants(base.params, model)
 
-    # Warm start: the best closed-loop episode of the classical policies.
+    # Warm starts: the closed-loop episodes of the classical policies, best first.
     tries = {
         name: _episode(env, policy=policy, seed=seed)
         for name, policy in _warm_policies(base.control_dt, base.params, model).items()
     }
     scores = {name: _rms(ep["position"], ep["reference"]) for name, ep in tries.items()}
-    warm_name = min(scores, key=scores.get)
-    warm = tries[warm_name]
-    reference = warm["reference"]
+    ranked = sorted((n for n in scores if math.isfinite(scores[n])), key=scores.get)
+    if not ranked:
+        raise ValueError("no classical policy gives a finite episode to start from")
+    reference = tries[ranked[0]]["reference"]
     if not np.all(np.isfinite(reference)):
         raise ValueError("trajectory must give finite positions over the episode")
 
     step = _step_function(k, base.physics_dt, base.substeps)
-    x0 = warm["state"][0]
-    torque = np.zeros((len(warm["torque"]), 2))
-    status = []
+    x0 = tries[ranked[0]]["state"][0]
+    torque = np.zeros((len(tries[ranked[0]]["torque"]), 2))
+    status, started_from = [], []
     for cols, act_col, ground in _AXES:
-        u, st = _solve_axis(
-            step,
-            x0[list(cols)],
-            reference[:, ground],
-            _ground_scale(k, ground),
-            limit,
-            warm["state"][:, list(cols)],
-            warm["torque"][:, act_col],
-            max_iter,
-            tol,
-        )
-        torque[:, act_col] = u if np.all(np.isfinite(u)) else warm["torque"][:, act_col]
-        status.append(st)
+        cols = list(cols)
+        scale = _ground_scale(k, ground)
+
+        def sse(u, cols=cols, ground=ground, scale=scale):
+            """Squared error of this axis under torques ``u``, on the optimizer's model."""
+            traj = np.asarray(step.mapaccum(len(u))(x0[cols], u.reshape(1, -1)))
+            q1 = np.concatenate([[x0[cols[0]]], traj[0]])
+            return float(np.sum((scale * q1 - reference[:, ground]) ** 2))
+
+        # Each warm start's own torques are candidates too: never worse than any policy.
+        best = min(
+            ((sse(tries[n]["torque"][:, act_col]), tries[n]["torque"][:, act_col], n, "warm start")
+             for n in ranked),
+            key=lambda c: c[0],
+        )  # fmt: skip
+        for name in ranked[:starts]:
+            warm = tries[name]
+            u, st = _solve_axis(
+                step,
+                x0[cols],
+                reference[:, ground],
+                scale,
+                limit,
+                warm["state"][:, cols],
+                warm["torque"][:, act_col],
+                max_iter,
+                tol,
+            )
+            u = np.clip(u, -limit, limit)
+            if np.all(np.isfinite(u)):
+                value = sse(u)
+                if math.isfinite(value) and value < best[0]:
+                    best = (value, u, name, st)
+        torque[:, act_col] = best[1]
+        started_from.append(best[2])
+        status.append(best[3])
     actions = np.clip(torque / limit, -1.0, 1.0)
     # The error of the result on the optimizer's own model (not a replay in the env).
     state = _simulate(step, x0, actions * limit)
     position = _positions(k, state)
     rms = _rms(position, reference)
-    if not (math.isfinite(rms) and rms <= scores[warm_name]):
-        actions = np.clip(warm["torque"] / limit, -1.0, 1.0)
-        state = _simulate(step, x0, actions * limit)
-        position = _positions(k, state)
-        rms, status = _rms(position, reference), "warm start kept"
     env.close()
     err = np.linalg.norm(position - reference, axis=1)
     return {
@@ -271,8 +301,8 @@ def optimal_tracking(
         "reference": reference,
         "state": state,
         "torque": actions * limit,
-        "warm_start": warm_name,
-        "warm_start_rms": scores[warm_name],
+        "warm_start": started_from,
+        "warm_start_rms": scores[ranked[0]],
         "policy_rms": scores,
         "status": status,
         "wall_time_s": time.perf_counter() - start,

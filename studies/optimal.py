@@ -81,7 +81,8 @@ def compute(jobs, progress: bool = True) -> list[dict[str, Any]]:
         if progress:
             print(
                 f"{env_id} {dt:g} s {task} seed {seed}: {1000 * res['rms']:.2f} mm "
-                f"({res['warm_start']} {1000 * res['warm_start_rms']:.2f} mm), "
+                f"(best policy {1000 * res['warm_start_rms']:.2f} mm; kept starts "
+                f"{'/'.join(res['warm_start'])}), "
                 f"{time.perf_counter() - start:.0f} s",
                 flush=True,
             )

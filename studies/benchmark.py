@@ -25,6 +25,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
+import sys
 import time
 from collections import defaultdict
 from dataclasses import dataclass
@@ -41,7 +43,15 @@ from sphere_env.config import EnvConfig, substeps
 
 from . import optimal, reports, seeds
 from .episodes import episode_metrics, run_episodes
-from .policies import CLASSICAL, CT_TUNED, LEARNED, LQR_TUNED, POLICIES, make_policy
+from .policies import (
+    CLASSICAL,
+    CT_TUNED,
+    LEARNED,
+    LQR_TUNED,
+    POLICIES,
+    load_factory,
+    make_policy,
+)
 
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
 TASKS = ("step", "line", "circle", "paper_circle")
@@ -75,6 +85,9 @@ class Config:
     #: Optimal-tracking references (:mod:`studies.optimal`): an ``optimal.json`` path, or
     #: None for the shipped ones.
     optimal_file: str | None = None
+    #: The user's own policies: ``(name, "module:function")``, the function called as
+    #: ``function(env_id, control_dt)`` returning a policy with ``predict`` (or None).
+    custom: tuple[tuple[str, str], ...] = ()
 
 
 QUICK = Config(
@@ -101,7 +114,12 @@ def check_config(cfg: Config) -> None:
     _check_choice(cfg.robust_envs, ENVS, "robust_envs")
     _check_choice(cfg.tasks, TASKS, "tasks")
     _check_choice(cfg.robust_tasks, TASKS, "robust_tasks")
-    _check_choice(cfg.policies, POLICIES, "policies")
+    custom = dict(cfg.custom)
+    for name, spec in custom.items():
+        if name in POLICIES:
+            raise ValueError(f"policy names must differ from the built-in {POLICIES}, got {name!r}")
+        load_factory(spec)
+    _check_choice(cfg.policies, (*POLICIES, *custom), "policies")
     _check_choice(cfg.conditions, tuple(CONDITIONS), "conditions")
     for dt in (*cfg.control_dts, *cfg.robust_dts):
         if not (isinstance(dt, (int, float)) and dt > 0 and math.isfinite(dt)):
@@ -145,7 +163,7 @@ def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dic
     rows: list[dict] = []
     traces: dict = {}
     for (env_id, dt, task, cond), name in tqdm(work, desc="benchmark", disable=not progress):
-        policy = make_policy(name, env_id, dt, cfg.pretrained_dir)
+        policy = make_policy(name, env_id, dt, cfg.pretrained_dir, cfg.custom)
         if policy is None:
             continue
         records = run_episodes(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
@@ -404,6 +422,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-progress", action="store_true")
     parser.add_argument("--pretrained-dir", help="directory of agents (the shipped ones)")
     parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="NAME=MODULE:FUNCTION",
+        help="benchmark your own policy too: FUNCTION(env_id, control_dt) returns it (repeatable)",
+    )
+    parser.add_argument(
         "--seed-episodes", type=int, help="episodes per task of the training-seed study (0: none)"
     )
     ns = parser.parse_args(argv)
@@ -427,6 +452,17 @@ def main(argv: list[str] | None = None) -> int:
         changes["pretrained_dir"] = ns.pretrained_dir
     if ns.seed_episodes is not None:
         changes["seed_episodes"] = ns.seed_episodes
+    custom = []
+    for item in ns.policy:
+        name, sep, spec = item.partition("=")
+        if not (sep and name):
+            parser.error(f"--policy must be NAME=MODULE:FUNCTION, got {item!r}")
+        custom.append((name, spec))
+    if custom:
+        if os.getcwd() not in sys.path:  # the console script does not add it, python -m does
+            sys.path.insert(0, os.getcwd())
+        changes["custom"] = tuple(custom)
+        changes["policies"] = (*changes.get("policies", cfg.policies), *(n for n, _ in custom))
     cfg = dataclasses.replace(cfg, **changes)
     try:
         check_config(cfg)

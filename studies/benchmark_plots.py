@@ -19,10 +19,14 @@ from .policies import POLICIES, make_policy
 POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C7", "C4", "C5"), strict=True))
 
 
+def _color(name: str) -> str:
+    return POLICY_COLORS.get(name, "C8")  # the user's own policies
+
+
 def _legend(policies, reference: bool = True) -> list:
     from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color=POLICY_COLORS[p], label=p) for p in policies]
+    handles = [Line2D([], [], color=_color(p), label=p) for p in policies]
     return [Line2D([], [], color="k", ls="--", label="reference")] * reference + handles
 
 
@@ -55,7 +59,7 @@ def plot_paths(cfg: Config, summary, traces):
             ax.plot(*runs[0][1]["reference"].T, "k--", lw=1.0)
             for name, rec in runs:
                 if np.max(np.abs(rec["position"])) < 3:
-                    ax.plot(*rec["position"].T, lw=1, color=POLICY_COLORS[name])
+                    ax.plot(*rec["position"].T, lw=1, color=_color(name))
             ax.set(xlim=xlim, ylim=ylim, aspect="equal")
             ax.tick_params(labelsize=7)
         axes[0][col].set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
@@ -81,13 +85,13 @@ def plot_step_responses(cfg: Config, summary, traces):
     for ax, env_id in zip(axes[0], envs, strict=True):
         env = gym.make(env_id, task=Step((0.2, 0.0)), control_dt=dts[0])
         for name in cfg.policies:
-            policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir)
+            policy = make_policy(name, env_id, dts[0], cfg.pretrained_dir, cfg.custom)
             if policy is None:
                 continue
             rec = rollout(env, policy, seed=0)
             x = rec["position"][:, 0]
             if np.max(np.abs(x)) < 1:
-                ax.plot(rec["time"], x / 0.2, lw=1, color=POLICY_COLORS[name])
+                ax.plot(rec["time"], x / 0.2, lw=1, color=_color(name))
         ax.axhline(1.0, color="k", ls="--", lw=0.8)
         ax.set_title(f"{env_id}, dt {dts[0]:g} s, 0.2 m step", fontsize=9)
         ax.set(xlabel="t (s)", ylim=(-0.2, 1.5))
@@ -128,7 +132,7 @@ def plot_errors(cfg: Config, summary, traces):
                 np.arange(len(labels)) + k * width,
                 vals,
                 width,
-                color=POLICY_COLORS[name],
+                color=_color(name),
                 label=name,
             )
         ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2)
@@ -170,16 +174,14 @@ def plot_optimal(cfg: Config, summary, traces, seconds: float = 4.0):
         pol_err = np.linalg.norm(rec["position"] - rec["reference"], axis=1)
         ax = axes[0][col]
         ax.plot(t, 1000 * opt_err[: n + 1], "k", lw=1.2, label="optimal")
-        ax.plot(t, 1000 * pol_err[: n + 1], color=POLICY_COLORS[best], lw=1, label=best)
+        ax.plot(t, 1000 * pol_err[: n + 1], color=_color(best), lw=1, label=best)
         ax.set_title(f"{env_id}, dt {dt:g} s", fontsize=8)
         ax.legend(fontsize=7)
         for row, axis_name in ((1, "tau_x"), (2, "tau_y")):
             ax = axes[row][col]
             col_idx = row - 1
             ax.step(t[:-1], np.array(ref["torque"])[:n, col_idx], "k", where="post", lw=1.2)
-            ax.step(
-                t[:-1], rec["torque"][:n, col_idx], color=POLICY_COLORS[best], where="post", lw=1
-            )
+            ax.step(t[:-1], rec["torque"][:n, col_idx], color=_color(best), where="post", lw=1)
             ax.set_ylim(-2.7, 2.7)
             ax.set_ylabel(f"{axis_name} (N m)", fontsize=8)
         axes[2][col].set_xlabel("t (s)", fontsize=8)

@@ -20,7 +20,9 @@ the nominal parameters.
 
 from __future__ import annotations
 
+import importlib
 import math
+from collections.abc import Callable
 
 from agents import available, load_pretrained
 from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
@@ -33,6 +35,7 @@ __all__ = [
     "LQR_TUNED",
     "MPC_MIN_DT",
     "controller_model",
+    "load_factory",
     "make_policy",
 ]
 
@@ -55,8 +58,32 @@ def controller_model(env_id: str) -> str:
     return "paper" if env_id == "SphereRoll-v0" else "rolling"
 
 
-def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None):
-    """The policy ``name`` for ``env_id`` at ``control_dt``, or None where it does not exist."""
+def load_factory(spec: str) -> Callable:
+    """The callable ``module:name`` (e.g. ``my_controllers:make``), importable from the current
+    folder or the Python path; it is called as ``factory(env_id, control_dt)`` and returns a
+    policy with ``predict`` (or None where it has none)."""
+    module_name, sep, attr = str(spec).partition(":")
+    if not (sep and module_name and attr):
+        raise ValueError(f"policy factory must be 'module:function', got {spec!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(
+            f"policy factory module {module_name!r} cannot be imported: {exc}"
+        ) from exc
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+        raise ValueError(f"policy factory {spec!r}: {module_name} has no callable {attr!r}")
+    return factory
+
+
+def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None, custom=None):
+    """The policy ``name`` for ``env_id`` at ``control_dt``, or None where it does not exist.
+
+    ``custom`` maps further names to ``module:function`` factories (:func:`load_factory`).
+    """
+    if custom and name in dict(custom):
+        return load_factory(dict(custom)[name])(env_id, control_dt)
     model = controller_model(env_id)
     if name == "CT-paper":
         return ComputedTorquePD(1.0, 1.0, model=model)

@@ -198,3 +198,29 @@ def test_the_robustness_grid_follows_the_nominal_one(tmp_path):
     }
     assert {r["condition"] for r in rows} == {"nominal", "mass+20%", "mass-20%", "disturbance",
                                               "obs_noise"}  # fmt: skip
+
+
+def test_benchmarking_ones_own_policy(tmp_path, monkeypatch, capsys):
+    (tmp_path / "my_controllers.py").write_text(
+        "from baselines import LQR\n\n"
+        "def make(env_id, control_dt):\n"
+        "    return LQR(control_dt) if env_id == 'SphereRoll-v1' else None\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "out"
+    grid = ["--envs", "SphereRoll-v1", "--control-dts", "0.1", "--tasks", "paper_circle"]
+    bm.main([*grid, "--policies", "LQR", "--policy", "mine=my_controllers:make",
+             "--seeds", "0", "--no-robustness", "--no-progress", "--seed-episodes", "0",
+             "--out", str(out)])  # fmt: skip
+    rows = json.loads((out / "results.json").read_text())["rows"]
+    rms = {r["policy"]: r["rms_error"] for r in rows}
+    assert set(rms) == {"LQR", "mine"} and rms["mine"] == rms["LQR"]  # the same controller
+    assert "mine" in (out / "paper_circle_table.md").read_text()
+    for bad, message in (
+        ("mine=nomodule:make", "cannot be imported"),
+        ("mine=my_controllers:nothing", "no callable"),
+        ("LQR=my_controllers:make", "must differ from the built-in"),
+    ):
+        with pytest.raises(SystemExit):
+            bm.main(["--quick", "--policy", bad, "--out", str(tmp_path / "bad")])
+        assert message in capsys.readouterr().err

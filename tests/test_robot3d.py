@@ -369,8 +369,10 @@ def test_bad_actions_and_options_leave_env_unchanged():
 
 
 @pytest.mark.parametrize("torque", [1e9, 1e14])  # huge acceleration; huge control
-def test_diverging_simulation_terminates_with_last_finite_state(torque, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
+def test_diverging_simulation_terminates_with_last_finite_state(
+    torque, tmp_path, monkeypatch, capfd
+):
+    monkeypatch.chdir(tmp_path)  # MuJoCo's default handler would write ./MUJOCO_LOG.TXT
     env = SphereRoll3DEnv(disturbance_torque=(torque, -torque))
     env.reset(seed=0)
     qpos = env.mj_data.qpos.copy()
@@ -378,6 +380,9 @@ def test_diverging_simulation_terminates_with_last_finite_state(torque, tmp_path
     assert terminated and info["nonfinite"]
     np.testing.assert_array_equal(env.mj_data.qpos, qpos)
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)
+    # The warning went to the logger: nothing on the console, no log file.
+    assert "WARNING" not in capfd.readouterr().out.upper()
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
 def test_custom_callable_trajectory():

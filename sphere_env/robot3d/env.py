@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
@@ -42,7 +43,19 @@ from .kinematics import (
 )
 from .mjcf import build_model
 
-__all__ = ["SphereRoll3DEnv"]
+__all__ = ["SphereRoll3DEnv", "MUJOCO_LOGGER"]
+
+#: MuJoCo's warnings ("the simulation is unstable", ...) go to this logger at DEBUG level
+#: instead of the console and ./MUJOCO_LOG.TXT; the env counts the instability warnings itself
+#: (``info["nonfinite"]``). Importing the env installs the handler for the whole process.
+MUJOCO_LOGGER = logging.getLogger("sphere_env.robot3d.mujoco")
+
+
+def _log_mujoco_warning(message: str) -> None:
+    MUJOCO_LOGGER.debug("MuJoCo warning: %s", message)
+
+
+mujoco.set_mju_user_warning(_log_mujoco_warning)
 
 # Reset is refused for a penetration settling that takes longer than this (s).
 _SETTLE_TIME = 0.5

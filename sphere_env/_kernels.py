@@ -9,7 +9,8 @@ env is a batch of one), so both envs run exactly the same arithmetic:
   written by Python, not computed from a built-in path), ``FINITE`` (the last step stayed
   finite);
 
-and the constants in ``consts`` (:func:`kernel_constants`). ``step_serial`` and
+and the constants in ``consts`` (:func:`kernel_constants`, one row per env: domain
+randomization gives each env its own plant). ``step_serial`` and
 ``step_parallel`` differ only in the loop.
 """
 
@@ -170,7 +171,7 @@ def step_serial(rows, flags, actions, consts):
         return bad
     scratch = np.empty(8)
     for i in range(rows.shape[0]):
-        _step_row(rows[i], flags[i], actions[i], consts, scratch)
+        _step_row(rows[i], flags[i], actions[i], consts[i], scratch)
     return -1
 
 
@@ -182,7 +183,7 @@ def step_parallel(rows, flags, actions, consts):
         return bad
     for i in numba.prange(rows.shape[0]):
         scratch = np.empty(8)
-        _step_row(rows[i], flags[i], actions[i], consts, scratch)
+        _step_row(rows[i], flags[i], actions[i], consts[i], scratch)
     return -1
 
 
@@ -193,4 +194,4 @@ def observe(rows, flags, select, consts):
         if select[i]:
             if not flags[i, CUSTOM]:
                 _path_row(rows[i])
-            _observe_row(rows[i], 0.0, consts)
+            _observe_row(rows[i], 0.0, consts[i])

@@ -31,6 +31,25 @@ def substeps(control_dt: float, physics_dt: float) -> int:
     return n
 
 
+#: The plant parameters domain randomization may vary.
+RANDOMIZABLE = ("sphere_mass", "pendulum_mass", "pendulum_length")
+
+
+def _check_randomize(value) -> dict | None:
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"randomize must be a dict {{field: r}} or None, got {value!r}")
+    out = {}
+    for name, r in value.items():
+        if name not in RANDOMIZABLE:
+            raise ValueError(f"randomize keys must be drawn from {RANDOMIZABLE}, got {name!r}")
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not 0.0 <= r <= 0.5:
+            raise ValueError(f"randomize[{name!r}] must be in [0, 0.5], got {r!r}")
+        out[name] = float(r)
+    return out or None
+
+
 def _default_episode_time(task) -> float:
     if isinstance(task, str):
         return DEFAULT_EPISODE_TIME[task]
@@ -62,6 +81,11 @@ class EnvConfig:
         Constant torque (N m) added to the motor torques.
     observation_noise : float
         Standard deviation of Gaussian noise added to every observation entry, ``[0, inf)``.
+    randomize : dict or None
+        Domain randomization: ``{field: r}`` for fields of :data:`RANDOMIZABLE`, each ``r`` in
+        ``[0, 0.5]``. At every reset the plant's field is ``params.field * U(1 - r, 1 + r)``,
+        drawn from the env's (sub-env's) own generator after the task; the values are in
+        ``info["param_<field>"]``. Default None: the nominal plant.
 
     Attributes
     ----------
@@ -84,6 +108,7 @@ class EnvConfig:
     effort_weight: float = 0.01
     disturbance_torque: tuple[float, float] = (0.0, 0.0)
     observation_noise: float = 0.0
+    randomize: dict | None = None
     substeps: int = dataclasses.field(init=False)
     max_steps: int = dataclasses.field(init=False)
 
@@ -117,6 +142,7 @@ class EnvConfig:
                 float(v) for v in checks.vec2(self.disturbance_torque, "disturbance_torque", "N m")
             ),
             "observation_noise": checks.nonnegative(self.observation_noise, "observation_noise"),
+            "randomize": _check_randomize(self.randomize),
         }
         for name, value in values.items():
             object.__setattr__(self, name, value)

@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import checks
-from .dynamics import K_GX, K_GY, K_R
+from .dynamics import K_GX, K_GY, K_R, model_constants
 from .task import OBS_HIGH
 from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
 
@@ -16,6 +16,7 @@ __all__ = [
     "episode_setup",
     "reset_episode",
     "noisy_observation",
+    "randomized_plant",
 ]
 
 RESET_OPTIONS = ("trajectory", "initial_state")
@@ -94,3 +95,16 @@ def noisy_observation(obs: np.ndarray, std: float, rng: np.random.Generator) -> 
     if std > 0.0:
         obs = np.clip(obs + std * rng.standard_normal(obs.shape), -OBS_HIGH, OBS_HIGH)
     return obs.astype(np.float32)
+
+
+def randomized_plant(config, model: str, rng: np.random.Generator):
+    """``(kernel constants, drawn values)`` of one episode's plant under ``config.randomize``:
+    each field scaled by ``U(1 - r, 1 + r)``, drawn in the order of ``config.randomize``."""
+    from ._kernels import kernel_constants
+
+    values = {
+        name: float(getattr(config.params, name) * rng.uniform(1.0 - r, 1.0 + r))
+        for name, r in config.randomize.items()
+    }
+    params = config.params.replace(**values)
+    return kernel_constants(model_constants(params, model), config), values

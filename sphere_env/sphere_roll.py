@@ -11,7 +11,7 @@ from gymnasium import spaces
 from . import _kernels as kn
 from .config import ConfiguredEnv, EnvConfig, check_render_mode
 from .dynamics import check_model, model_constants
-from .episode import check_action, noisy_observation, reset_episode
+from .episode import check_action, noisy_observation, randomized_plant, reset_episode
 from .rendering import RendererOwner
 from .task import OBS_HIGH, Obs
 from .trajectories import evaluate
@@ -148,7 +148,8 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.control_dt))}
 
         self._k = model_constants(self.params, self.model)
-        self._consts = kn.kernel_constants(self._k, self.config)
+        self._consts = kn.kernel_constants(self._k, self.config)[None, :]  # one row per env
+        self._drawn: dict[str, float] = {}
         self.observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
@@ -167,6 +168,8 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
             self.task, options, self.np_random, self._k
         )
         # Everything validated: only now change the env.
+        if self.randomize:
+            self._consts[0], self._drawn = randomized_plant(self.config, self.model, self.np_random)
         self.trajectory = traj
         row = self._row
         row[kn.STATE] = state
@@ -225,6 +228,7 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
             "tracking_error": float(row[kn.ERROR]),
             "torque": row[kn.TORQUE].copy(),
             "nonfinite": not finite,
+            **{f"param_{name}": value for name, value in self._drawn.items()},
         }
 
     # -- extras --------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ from . import _kernels as kn
 from . import checks
 from .config import ConfiguredEnv, EnvConfig
 from .dynamics import check_model, model_constants
-from .episode import check_reset_options, episode_setup, noisy_observation
+from .episode import check_reset_options, episode_setup, noisy_observation, randomized_plant
 from .task import OBS_DIM, OBS_HIGH
 from .trajectories import as_trajectory, evaluate
 
@@ -63,7 +63,8 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
         self.num_envs = n
         self.render_mode = None
         self._k = model_constants(self.params, self.model)
-        self._consts = kn.kernel_constants(self._k, self.config)
+        self._consts = np.tile(kn.kernel_constants(self._k, self.config), (n, 1))
+        self._drawn = {name: np.zeros(n) for name in (self.randomize or {})}
         parallel = n >= PARALLEL_THRESHOLD if parallel is None else parallel
         self._kernel = kn.step_parallel if parallel else kn.step_serial
 
@@ -84,6 +85,10 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
         traj, state, path_params, custom = episode_setup(
             self.task, trajectory, initial_state, self._rngs[i], self._k
         )
+        if self.randomize:
+            self._consts[i], values = randomized_plant(self.config, self.model, self._rngs[i])
+            for name, value in values.items():
+                self._drawn[name][i] = value
         self.trajectories[i] = traj
         row = self._rows[i]
         row[kn.STATE] = state
@@ -119,6 +124,7 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
             "tracking_error": rows[:, kn.ERROR].copy(),
             "torque": rows[:, kn.TORQUE].copy(),
             "nonfinite": ~self._flags[:, kn.FINITE],
+            **{f"param_{name}": values.copy() for name, values in self._drawn.items()},
         }
         mask = np.ones(self.num_envs, dtype=np.bool_)
         info.update({f"_{key}": mask for key in list(info)})

@@ -8,7 +8,8 @@ Tasks: ``step``, ``line``, ``circle`` (random instances of the env's tasks, one 
 for every policy) and ``paper_circle`` (:data:`sphere_env.trajectories.PAPER_CIRCLE`, from rest at
 its start point). Robustness conditions (the plant differs, the controllers do not):
 ``mass+20%`` and ``mass-20%`` (shell and pendulum masses), ``disturbance`` (a constant 0.1 N m on
-both motor axes), ``obs_noise`` (Gaussian, std 0.005 in observation units: 5 mm, 5 mm/s, ...).
+both motor axes), ``obs_noise`` (Gaussian, std 0.005 in observation units: 5 mm, 5 mm/s, ...),
+``randomized`` (both masses drawn per episode within +-20 %, ``randomize=``).
 
 Metrics (``baselines.metrics``): RMS and maximum tracking error over the episode (sampled at the
 control instants, t = 0 included), control effort and peak torque, and for ``step`` the rise time,
@@ -61,6 +62,8 @@ CONDITIONS = {
     "mass-20%": {"params": {"sphere_mass": 2.4, "pendulum_mass": 1.6}},
     "disturbance": {"disturbance_torque": (0.1, 0.1)},
     "obs_noise": {"observation_noise": 0.005},
+    # both masses drawn anew per episode within +-20 % (domain randomization)
+    "randomized": {"randomize": {"sphere_mass": 0.2, "pendulum_mass": 0.2}},
 }
 
 
@@ -74,7 +77,13 @@ class Config:
     policies: tuple[str, ...] = POLICIES
     seeds: tuple[int, ...] = (0, 1, 2)
     #: Robustness conditions, each run on these envs, control periods and tasks.
-    conditions: tuple[str, ...] = ("mass+20%", "mass-20%", "disturbance", "obs_noise")
+    conditions: tuple[str, ...] = (
+        "mass+20%",
+        "mass-20%",
+        "disturbance",
+        "obs_noise",
+        "randomized",
+    )
     robust_envs: tuple[str, ...] = ("SphereRoll-v0", "SphereRoll-v1")
     robust_dts: tuple[float, ...] = (0.1, 0.15)
     robust_tasks: tuple[str, ...] = ("step", "paper_circle")

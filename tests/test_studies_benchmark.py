@@ -197,7 +197,7 @@ def test_the_robustness_grid_follows_the_nominal_one(tmp_path):
         ("SphereRoll-v1", 0.15, "step")
     }
     assert {r["condition"] for r in rows} == {"nominal", "mass+20%", "mass-20%", "disturbance",
-                                              "obs_noise"}  # fmt: skip
+                                              "obs_noise", "randomized"}  # fmt: skip
 
 
 def test_benchmarking_ones_own_policy(tmp_path, monkeypatch, capsys):

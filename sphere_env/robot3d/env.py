@@ -172,6 +172,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     ):
         self.model = "rolling"
         self.config = EnvConfig.from_kwargs(**kwargs)
+        if self.config.randomize:
+            raise ValueError("randomize must be None for SphereRoll3D (the MuJoCo model is fixed)")
         render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         # the largest frame is MuJoCo's offscreen buffer (see the MJCF)
         self.width = checks.integer(width, "width", 16, 1280, "pixels")

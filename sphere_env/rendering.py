@@ -9,6 +9,12 @@ import numpy as np
 SIZE = 500
 MARGIN = 40
 GRID = (225, 225, 225)
+PLANNED = (240, 200, 170)  # the reference ahead
+REFERENCE = (230, 120, 40)
+TRAIL = (40, 90, 200)
+ROBOT = (20, 50, 140)
+#: Scale bar lengths (m) to choose from: the longest one within a quarter of the width.
+BAR_LENGTHS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 
 
 class TopViewRenderer:
@@ -34,17 +40,62 @@ class TopViewRenderer:
         self.surface = pygame.Surface((SIZE, SIZE))
         self.clock = pygame.time.Clock()
         self.font = pygame.font.Font(None, 20)
+        self.view = (np.zeros(2), 1.0)  # (centre, span in m) of the drawing
+        self.scale_bar = (0.0, 0)  # (m, px) of the last frame's scale bar
+        self._planned = None
 
-    def draw(self, history, pendulum_angles, time: float, radius: float):
+    def _draw_scale_bar(self, scale: float) -> None:
+        pg = self.pygame
+        fits = [m for m in BAR_LENGTHS if m * scale <= (SIZE - 2 * MARGIN) / 4]
+        metres = fits[-1] if fits else BAR_LENGTHS[0]
+        px = int(round(metres * scale))
+        x1, y = SIZE - MARGIN, SIZE - 20
+        pg.draw.line(self.surface, (20, 20, 20), (x1 - px, y), (x1, y), 3)
+        for x in (x1 - px, x1):
+            pg.draw.line(self.surface, (20, 20, 20), (x, y - 5), (x, y + 5), 2)
+        label = self.font.render(f"{metres:g} m", True, (20, 20, 20))
+        self.surface.blit(label, (x1 - px / 2 - label.get_width() / 2, y - 20))
+        self.scale_bar = (metres, px)
+
+    def _draw_legend(self) -> None:
+        pg = self.pygame
+        x, y = SIZE - 120, 10
+        for k, (label, color) in enumerate(
+            (("robot", ROBOT), ("reference", REFERENCE), ("trail", TRAIL), ("ahead", PLANNED))
+        ):
+            yy = y + 16 * k
+            if label == "robot":
+                pg.draw.circle(self.surface, color, (x + 10, yy + 7), 6, 2)
+            else:
+                pg.draw.line(self.surface, color, (x, yy + 7), (x + 20, yy + 7), 3)
+            self.surface.blit(self.font.render(label, True, (40, 40, 40)), (x + 28, yy))
+
+    def _fit_view(self, planned, points, radius: float) -> None:
+        """Hold the view steady over an episode: fit the planned path when a new one comes,
+        and widen (never shrink) only when the robot leaves the view."""
+        if planned is not self._planned:
+            self._planned = planned
+            pts = np.vstack([planned, points])
+            lo, hi = pts.min(axis=0) - 2 * radius, pts.max(axis=0) + 2 * radius
+            self.view = ((lo + hi) / 2, 1.2 * max(float(np.max(hi - lo)), 0.5))
+        center, span = self.view
+        far = float(np.max(np.abs(points - center))) + radius
+        if far > span / 2:
+            self.view = (center, 1.5 * max(span, 2 * far))
+
+    def draw(self, history, pendulum_angles, time: float, radius: float, planned=None):
+        """One frame. ``planned``: the reference over the whole episode, (N, 2), which fixes the
+        view (same object for the whole episode)."""
         pg = self.pygame
         surf = self.surface
         surf.fill((250, 250, 250))
         positions = np.array([h[0] for h in history]) if history else np.zeros((1, 2))
         references = np.array([h[1] for h in history]) if history else np.zeros((1, 2))
-        pts = np.vstack([positions, references])
-        lo, hi = pts.min(axis=0) - 2 * radius, pts.max(axis=0) + 2 * radius
-        span = max(float(np.max(hi - lo)), 0.5)
-        center = (lo + hi) / 2
+        if planned is None:
+            planned = references
+        self._fit_view(planned, np.vstack([positions, references]), radius)
+        center, span = self.view
+        lo, hi = center - span / 2, center + span / 2
         scale = (SIZE - 2 * MARGIN) / span
 
         def to_px(p):
@@ -53,18 +104,22 @@ class TopViewRenderer:
                 int(SIZE / 2 - (p[1] - center[1]) * scale),
             )
 
-        # grid every 0.5 m
+        # grid every 0.5 m (2 m when zoomed out)
         step = 0.5 if span < 5 else 2.0
         for gx in np.arange(math.floor(lo[0] / step) * step, hi[0] + step, step):
             pg.draw.line(surf, GRID, to_px((gx, lo[1] - span)), to_px((gx, hi[1] + span)))
         for gy in np.arange(math.floor(lo[1] / step) * step, hi[1] + step, step):
             pg.draw.line(surf, GRID, to_px((lo[0] - span, gy)), to_px((hi[0] + span, gy)))
+        if len(planned) > 1:
+            pg.draw.lines(surf, PLANNED, False, [to_px(p) for p in planned], 1)
         if len(references) > 1:
-            pg.draw.lines(surf, (230, 120, 40), False, [to_px(p) for p in references], 2)
+            pg.draw.lines(surf, REFERENCE, False, [to_px(p) for p in references], 2)
         if len(positions) > 1:
-            pg.draw.lines(surf, (40, 90, 200), False, [to_px(p) for p in positions], 2)
-        pg.draw.circle(surf, (230, 120, 40), to_px(references[-1]), 5)
-        pg.draw.circle(surf, (40, 90, 200), to_px(positions[-1]), max(3, int(radius * scale)), 2)
+            pg.draw.lines(surf, TRAIL, False, [to_px(p) for p in positions], 2)
+        pg.draw.circle(surf, REFERENCE, to_px(references[-1]), 5)
+        pg.draw.circle(surf, ROBOT, to_px(positions[-1]), max(3, int(radius * scale)), 2)
+        self._draw_scale_bar(scale)
+        self._draw_legend()
         # pendulum dials: angle from the downward vertical of each axis
         labels = ("alpha-theta", "beta-phi")
         for i, (angle, label) in enumerate(zip(pendulum_angles, labels, strict=True)):

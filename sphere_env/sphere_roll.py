@@ -160,6 +160,7 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
         self.trajectory = None
         self._renderer = None
         self._history: list = []
+        self._planned = None
 
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -182,6 +183,7 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
             row[kn.REF] = evaluate(traj, 0.0)
         kn.observe(self._rows, self._flags, self._flags[:, kn.ACTIVE], self._consts)
         self._history = []
+        self._planned = None
         self._record()
         return self._observation(), self._info(True)
 
@@ -251,12 +253,16 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
             from .rendering import TopViewRenderer
 
             self._renderer = TopViewRenderer(self.render_mode, self.metadata["render_fps"])
+        if self._planned is None:  # the reference over the whole episode fixes the view
+            times = np.linspace(0.0, self.max_steps * self.control_dt, 400)
+            self._planned = np.array([evaluate(self.trajectory, t)[:2] for t in times])
         state = self._row[kn.STATE]
         return self._renderer.draw(
             self._history,
             pendulum_angles=(state[1] - state[0], state[3] - state[2]),
             time=self.time,
             radius=self.params.radius,
+            planned=self._planned,
         )
 
     def __setstate__(self, state):

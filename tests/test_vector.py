@@ -181,3 +181,35 @@ def test_partial_reset_with_mask_matches_single_env():
     assert info["time"].tolist() == [0.01, 0.0, 0.01]
     with pytest.raises(ValueError, match="reset_mask"):
         venv.reset(options={"reset_mask": np.ones(2, dtype=bool)})
+
+
+def test_the_top_view_holds_still_over_an_episode_with_scale_bar_and_legend():
+    pytest.importorskip("pygame")
+    from baselines import LQR
+    from sphere_env.rendering import SIZE
+
+    env = gym.make("SphereRoll-v1", task="line", render_mode="rgb_array", control_dt=0.1)
+    obs, _ = env.reset(seed=3)
+    renderer_views, policy = [], LQR(0.1)
+    for _ in range(40):
+        env.render()
+        view = env.unwrapped._renderer.view
+        renderer_views.append((tuple(view[0]), view[1]))
+        obs, *_ = env.step(policy.predict(obs)[0])
+    assert len(set(renderer_views)) == 1  # no re-zoom while the robot tracks the line
+    center, span = env.unwrapped._renderer.view
+    end = env.unwrapped.trajectory(env.unwrapped.episode_time)[0]  # the line's far end in view
+    assert np.all(np.abs(end - center) <= span / 2)
+    metres, px = env.unwrapped._renderer.scale_bar
+    assert px == round(metres * (SIZE - 80) / span) and 0 < px <= (SIZE - 80) / 4
+    # a new episode fits its own path
+    env.reset(seed=4)
+    env.render()
+    assert env.unwrapped._renderer.view[1] != span
+    # the robot far off the path widens the view instead of leaving it
+    env.reset(seed=3, options={"initial_state": [0, 0, -50.0, -50.0, 0, 0, 0, 0]})
+    frame = env.render()
+    center, span = env.unwrapped._renderer.view
+    assert np.all(np.abs(np.array([10.0, 0.0]) - center) <= span / 2)  # x = -R phi = 10 m
+    assert frame.shape == (SIZE, SIZE, 3)
+    env.close()

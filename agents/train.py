@@ -336,6 +336,20 @@ def latest_checkpoint(ckpt_dir: Path) -> tuple[int, Path] | None:
     return max(found) if found else None
 
 
+def whole_batches(total: int, n_envs: int, algo: str, kwargs: dict[str, Any]) -> int:
+    """``total`` rounded up to what the algorithm collects at once (PPO: whole rollouts of
+    ``n_steps * n_envs`` steps, SB3's default ``n_steps`` 2048; SAC: one step of every env), so
+    the run, its progress bar and its record agree. Says so when it rounds."""
+    batch = int(kwargs.get("n_steps", 2048)) * n_envs if algo == "ppo" else n_envs
+    rounded = -(-total // batch) * batch
+    if rounded != total:
+        print(
+            f"timesteps {total} rounded up to {rounded}: whole batches of {batch} steps",
+            file=sys.stderr,
+        )
+    return rounded
+
+
 def seed_everything(seed: int, threads: int) -> None:
     torch.set_num_threads(threads)
     set_random_seed(seed)
@@ -366,7 +380,8 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     ckpt_dir = out / "checkpoints"
     n_envs = int(args.n_envs or own.get("n_envs", 1))
-    total = int(args.timesteps or float(own.get("n_timesteps", 1e5)))
+    requested = int(args.timesteps or float(own.get("n_timesteps", 1e5)))
+    total = whole_batches(requested, n_envs, args.algo, kwargs)
     gamma = kwargs.get("gamma", 0.99)
     algo_cls = algorithm(args.algo)
 

@@ -225,3 +225,11 @@ def test_env_kwargs_reach_the_training_and_evaluation_envs(tmp_path):
     ):
         with pytest.raises(ValueError, match=message):
             tr.check_args(_args(tmp_path, "ppo", "other", env_kwargs=bad))
+
+
+def test_timesteps_round_up_to_whole_batches_and_say_so(capsys):
+    assert tr.whole_batches(5000, 64, "ppo", {"n_steps": 128}) == 8192
+    assert "rounded up to 8192: whole batches of 8192 steps" in capsys.readouterr().err
+    assert tr.whole_batches(8192, 64, "ppo", {"n_steps": 128}) == 8192
+    assert capsys.readouterr().err == ""
+    assert tr.whole_batches(1000, 6, "sac", {"n_steps": 5}) == 1002  # SAC's n_steps: returns

@@ -1,7 +1,8 @@
 """SphereRoll: Gymnasium environments of a pendulum-driven spherical rolling robot.
 
-``import sphere_env`` registers ``SphereRoll-v0`` (the paper's printed model) and
-``SphereRoll-v1`` (the corrected rolling model).
+``import sphere_env`` registers ``SphereRoll-v0`` (the paper's printed model),
+``SphereRoll-v1`` (the corrected rolling model) and, with MuJoCo installed, the full 3D robot:
+``SphereRoll3D-v0`` (ground-frame observation) and ``SphereRoll3D-v1`` (heading frame).
 """
 
 import importlib.util
@@ -41,3 +42,9 @@ for _version in ("v0", "v1"):
 # The full 3D robot needs the optional [mujoco] extra.
 if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v0" not in registry:
     register(id="SphereRoll3D-v0", entry_point="sphere_env.robot3d:SphereRoll3DEnv")
+if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v1" not in registry:
+    register(
+        id="SphereRoll3D-v1",
+        entry_point="sphere_env.robot3d:SphereRoll3DEnv",
+        kwargs={"frame": "heading"},
+    )

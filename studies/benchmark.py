@@ -54,7 +54,7 @@ from .policies import (
     make_policy,
 )
 
-ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0")
+ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0", "SphereRoll3D-v1")
 TASKS = ("step", "line", "circle", "paper_circle")
 CONDITIONS = {
     "nominal": {},

@@ -12,7 +12,7 @@
   control periods of at least :data:`MPC_MIN_DT` (at 1 ms its 60-step horizon costs about
   0.5 ms per step and covers only 60 ms);
 - ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
-  drive the 3D robot too (the sim-to-sim gap).
+  drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1.
 
 Model-based controllers use the model of the env they run on (:func:`controller_model`) with
 the nominal parameters.
@@ -98,7 +98,7 @@ def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None, 
     if name == "MPC":
         return MPC(control_dt, model=model) if control_dt >= MPC_MIN_DT else None
     if name in LEARNED:
-        agent_env = "SphereRoll-v1" if env_id == "SphereRoll3D-v0" else env_id
+        agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
         key = (name.lower(), agent_env)
         for algo, e, dt in available(pretrained_dir):
             if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):

@@ -479,3 +479,52 @@ def test_rendering_without_gl_names_what_is_missing(monkeypatch):
     env.reset(seed=0)
     with pytest.raises(RuntimeError, match="MUJOCO_GL=egl.*MUJOCO_GL=osmesa"):
         env.render()
+
+
+# -- SphereRoll3D-v1: the heading frame -----------------------------------------------------------
+def test_heading_frame_equals_the_ground_frame_while_the_robot_does_not_turn():
+    v0 = gym.make("SphereRoll3D-v0", task=HOLD, control_dt=0.01)
+    v1 = gym.make("SphereRoll3D-v1", task=HOLD, control_dt=0.01)
+    o0, _ = v0.reset(seed=0)
+    o1, _ = v1.reset(seed=0)
+    np.testing.assert_array_equal(o0, o1)
+    for k in range(100):  # straight driving about the x axle: heading stays 0
+        action = np.array([0.2 * np.sin(0.1 * k), 0.0])
+        o0, *_ = v0.step(action)
+        o1, *_, info = v1.step(action)
+        np.testing.assert_allclose(o1, o0, atol=1e-9)
+    assert abs(info["heading"]) < 1e-9
+
+
+def test_heading_frame_rates_are_the_derivatives_of_its_angles():
+    """The observed tilt rates (current, not differenced) against a central difference of the
+    observed tilt angles, while the robot turns (lean and drive together)."""
+    env = gym.make("SphereRoll3D-v1", task=HOLD, control_dt=0.001, episode_time=3.0)
+    obs, _ = env.reset(seed=0)
+    angles, rates, headings = [], [], []
+    for k in range(2500):
+        action = np.array([0.08 * np.sin(3.0 * k * 0.001), 0.1 * np.sin(2.0 * k * 0.001)])
+        obs, *_, info = env.step(action)
+        angles.append([np.arctan2(obs[8], obs[9]), np.arctan2(obs[10], obs[11])])
+        rates.append(10.0 * obs[12:14])
+        headings.append(info["heading"])
+    angles, rates = np.unwrap(np.array(angles), axis=0), np.array(rates)
+    assert np.ptp(headings) > 0.05  # it did turn
+    assert np.abs(rates).max() < 90.0  # unclipped
+    diff = (angles[2:] - angles[:-2]) / 0.002
+    scale = np.abs(rates).max()
+    np.testing.assert_allclose(diff, rates[1:-1], atol=0.02 * scale)
+
+
+def test_the_v1_lqr_tracks_the_paper_circle_on_the_3d_robot_in_the_heading_frame():
+    from baselines import LQR, rollout
+    from sphere_env.trajectories import PAPER_CIRCLE
+
+    def rms(env_id):
+        env = gym.make(env_id, task=PAPER_CIRCLE, control_dt=0.1)
+        rec = rollout(env, LQR(0.1), seed=0)
+        return np.sqrt(np.mean(np.sum((rec["position"] - rec["reference"]) ** 2, axis=1)))
+
+    on_v1, on_3d = rms("SphereRoll-v1"), rms("SphereRoll3D-v1")
+    assert on_3d == pytest.approx(on_v1, rel=0.05)  # measured 16.06 against 16.04 mm
+    assert rms("SphereRoll3D-v0") > 1.0  # the ground-frame observation loses it (metres)

@@ -148,7 +148,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     ``gym.make("SphereRoll3D-v0", task="step", control_dt=0.01, physics_dt=0.001,
     episode_time=None, params=None, render_mode=None)``, and v1's ``error_weight``,
     ``effort_weight``, ``disturbance_torque``, ``observation_noise``; plus ``width``,
-    ``height`` (pixels of ``rgb_array`` frames). ``control_dt`` must be a whole multiple of
+    ``height`` (pixels of ``rgb_array`` frames) and ``frame`` (``"ground"`` for v0, ``"heading"``
+    for v1, set by the id). ``control_dt`` must be a whole multiple of
     ``physics_dt``: one step is ``mujoco.mj_step(model, data, nstep)`` in C.
     ``render_mode="rgb_array"`` needs an offscreen OpenGL context (``MUJOCO_GL=egl`` or
     ``osmesa``; this module selects EGL on a headless Linux machine if ``MUJOCO_GL`` is unset).
@@ -160,17 +161,34 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
 
     ## Version History
 
-    - v0: first version (MuJoCo, RK4 at 1 ms, free shell, pendulum on a gimbal at the
-      centre).
+    - v1 (``frame="heading"``): the observation in the robot's heading frame. Its x' axis is
+      the axle's ground projection (``info["heading"]`` from the ground x axis), y' the rolling
+      direction ``(-sin h, cos h)``: errors, reference acceleration and velocity are rotated into
+      it, and the pendulum angles are its tilts about x' (forward) and y' (sideways) with their
+      current rates (including the frame's turning). The decoupled models never yaw, so their
+      ground frame is their heading frame: every policy made for SphereRoll-v1 runs on v1
+      unchanged, and the v1 LQR tracks the paper circle here as on SphereRoll-v1 (16.1 mm
+      against 16.0 mm at 0.1 s). Reward and ``info`` (ground frame) as in v0.
+    - v0 (``frame="ground"``): first version (MuJoCo, RK4 at 1 ms, free shell, pendulum on a
+      gimbal at the centre), observation in the ground frame. Once the robot turns, its axle no
+      longer points along x and the ground-frame errors reach the wrong motor: policies for the
+      decoupled models drift off by metres.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
     _transient = ("_renderer", "_render_data_cache", "_energy_data")
 
     def __init__(
-        self, *, render_mode: str | None = None, width: int = 480, height: int = 360, **kwargs: Any
+        self,
+        *,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        frame: str = "ground",
+        **kwargs: Any,
     ):
         self.model = "rolling"
+        self.frame = checks.choice(frame, "frame", ("ground", "heading"))
         self.config = EnvConfig.from_kwargs(**kwargs)
         if self.config.randomize:
             raise ValueError("randomize must be None for SphereRoll3D (the MuJoCo model is fixed)")
@@ -283,6 +301,7 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
             self.control_dt,
             self._obs,
             self._aux,
+            self.frame == "heading",
         )
 
     def _warning_count(self) -> int:

@@ -85,11 +85,14 @@ def state_to_mujoco(state, params: SphereParams | dict | None = None, height: fl
 
 
 @numba.njit(cache=True)
-def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux):
+def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux, heading_frame=False):
     """Write the observation and the 3D extras ``aux`` from ``qpos``, ``qvel``; return the reward.
 
     ``ref``, ``act_sq``, ``weights`` and ``dt`` as in :func:`sphere_env.task.observe_and_reward`;
-    ``aux`` takes the columns ``AUX_*`` of this module.
+    ``aux`` takes the columns ``AUX_*`` of this module. ``heading_frame``: the observation's
+    vectors (errors, reference acceleration, velocity) and pendulum angles and rates in the
+    robot's heading frame (x' along the axle's ground projection, y' the rolling direction)
+    instead of the ground frame; the reward and ``aux`` are the same either way.
     """
     w, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
     norm = math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
@@ -138,13 +141,54 @@ def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux):
     rate_y = -dux * rho + ux * (uy * duy + uz * duz) / rho
     px, py, pz = qpos[0], qpos[1], qpos[2]
     vx, vy = qvel[0], qvel[1]
-    error, reward = observe_and_reward(
-        ref, px, py, vx, vy, ang_x, ang_y, rate_x, rate_y, act_sq, weights, dt, obs
-    )
+    heading = math.atan2(r10, r00)
+    ch, sh = math.cos(heading), math.sin(heading)
+    # pendulum direction in the heading frame and its rate: the frame turns at the heading
+    # rate, d(heading)/dt from d(axle)/dt = omega x axle
+    hx = ch * ux + sh * uy
+    hy = -sh * ux + ch * uy
+    dr00 = wy * r20 - wz * r10
+    dr10 = wz * r00 - wx * r20
+    flat = r00 * r00 + r10 * r10
+    heading_rate = (r00 * dr10 - r10 * dr00) / flat if flat > 1e-12 else 0.0
+    if heading_frame:
+        dhx = ch * dux + sh * duy + heading_rate * hy
+        dhy = -sh * dux + ch * duy - heading_rate * hx
+        hrho2 = hy * hy + uz * uz
+        hrho = math.sqrt(hrho2)
+        if hrho < 1e-12:
+            hrho = 1e-12
+            hrho2 = 1e-24
+        obs_ang_x = math.atan2(hy, -uz)
+        obs_ang_y = math.atan2(-hx, hrho)
+        obs_rate_x = (-uz * dhy + hy * duz) / hrho2
+        obs_rate_y = -dhx * hrho + hx * (hy * dhy + uz * duz) / hrho
+        local = np.empty(6)
+        for j in range(3):  # position, velocity, acceleration of the reference
+            local[2 * j] = ch * ref[2 * j] + sh * ref[2 * j + 1]
+            local[2 * j + 1] = -sh * ref[2 * j] + ch * ref[2 * j + 1]
+        error, reward = observe_and_reward(
+            local,
+            ch * px + sh * py,
+            -sh * px + ch * py,
+            ch * vx + sh * vy,
+            -sh * vx + ch * vy,
+            obs_ang_x,
+            obs_ang_y,
+            obs_rate_x,
+            obs_rate_y,
+            act_sq,
+            weights,
+            dt,
+            obs,
+        )
+    else:
+        error, reward = observe_and_reward(
+            ref, px, py, vx, vy, ang_x, ang_y, rate_x, rate_y, act_sq, weights, dt, obs
+        )
     aux[0] = px
     aux[1] = py
     aux[2] = error
-    heading = math.atan2(r10, r00)
     aux[3] = heading  # the axle's direction on the ground
     aux[4] = math.asin(min(1.0, max(-1.0, r20)))  # axle tilt above the horizontal
     # velocity of the shell's material point at the contact (rolling: zero). MuJoCo's soft
@@ -161,9 +205,6 @@ def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux):
     aux[10] = vx
     aux[11] = vy
     # pendulum angles in the heading frame (x along the axle's ground projection)
-    ch, sh = math.cos(heading), math.sin(heading)
-    hx = ch * ux + sh * uy
-    hy = -sh * ux + ch * uy
     aux[12] = math.atan2(hy, -uz)
     aux[13] = math.atan2(-hx, math.sqrt(hy * hy + uz * uz))
     aux[14] = wz

@@ -360,17 +360,28 @@ def write_index(directory: str | Path | None = None) -> Path:
         "| command |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for algo, env_id, dt in available(directory):
-        stem = file_stem(algo, env_id, dt)
-        meta = json.loads((directory / f"{stem}.json").read_text())
-        tr = meta.get("training") or {}
-        ev = meta.get("evaluation") or {}
-        rms = ev.get("paper_circle_rms_m")
-        lines.append(
-            f"| `{stem}.pt` | {algo} | {env_id} | {dt:g} | {tr.get('timesteps', '?')} | "
-            f"{tr.get('wall_time_s', float('nan')) / 60:.1f} | {tr.get('seed', '?')} | "
-            f"{'?' if rms is None else f'{1000 * rms:.1f}'} | `{tr.get('command', '?')}` |"
-        )
+    folders = [("", directory)] + [
+        (f"seeds/{f.name}/", f) for f in sorted((directory / "seeds").glob("seed*"))
+    ]
+    for prefix, folder in folders:
+        for algo, env_id, dt in available(folder):
+            stem = file_stem(algo, env_id, dt)
+            meta = json.loads((folder / f"{stem}.json").read_text())
+            tr = meta.get("training") or {}
+            ev = meta.get("evaluation") or {}
+            rms = ev.get("paper_circle_rms_m")
+            lines.append(
+                f"| `{prefix}{stem}.pt` | {algo} | {env_id} | {dt:g} | "
+                f"{tr.get('timesteps', '?')} | {tr.get('wall_time_s', float('nan')) / 60:.1f} | "
+                f"{tr.get('seed', '?')} | {'?' if rms is None else f'{1000 * rms:.1f}'} | "
+                f"`{tr.get('command', '?')}` |"
+            )
+    lines += [
+        "",
+        "`seeds/seed<N>/`: agents of other training seeds with the same hyperparameters, for the",
+        "benchmark's training-seed study (`studies.seeds`); `load_pretrained(...,",
+        "directory=agents.pretrained.SEEDS_DIR / 'seed1')` loads one.",
+    ]
     path = directory / "README.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -27,9 +27,11 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-# v0 is not deprecated: it is the paper's printed model, kept on purpose next to the corrected
-# v1. Silence only Gymnasium's "out of date" notice for it.
-warnings.filterwarnings("ignore", message=r".*SphereRoll-v0 is out of date.*")
+
+# The v0 ids are not deprecated: SphereRoll-v0 is the paper's printed model and SphereRoll3D-v0
+# the ground-frame 3D robot, kept on purpose next to their v1. Silence only Gymnasium's
+# "out of date" notice for them.
+warnings.filterwarnings("ignore", message=r".*SphereRoll(3D)?-v0 is out of date.*")
 
 for _version in ("v0", "v1"):
     if f"SphereRoll-{_version}" not in registry:

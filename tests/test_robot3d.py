@@ -528,3 +528,27 @@ def test_the_v1_lqr_tracks_the_paper_circle_on_the_3d_robot_in_the_heading_frame
     on_v1, on_3d = rms("SphereRoll-v1"), rms("SphereRoll3D-v1")
     assert on_3d == pytest.approx(on_v1, rel=0.05)  # measured 16.06 against 16.04 mm
     assert rms("SphereRoll3D-v0") > 1.0  # the ground-frame observation loses it (metres)
+
+
+def test_rgb_array_frames_draw_the_reference_path_and_the_trail():
+    from baselines import LQR
+    from sphere_env.trajectories import PAPER_CIRCLE
+
+    env = gym.make("SphereRoll3D-v1", task=PAPER_CIRCLE, control_dt=0.1, render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    try:
+        env.render()
+    except RuntimeError as exc:
+        pytest.skip(f"no offscreen OpenGL here: {exc}")
+    base = env.unwrapped
+    before = base._renderer.scene.ngeom  # the model's geoms and the path, no trail yet
+    policy = LQR(0.1)
+    for _ in range(30):
+        obs, *_ = env.step(policy.predict(obs)[0])
+    frame = env.render()
+    assert base._renderer.scene.ngeom - before == 30  # one trail segment per step
+    orange = (
+        (frame[..., 0] > 200) & (frame[..., 1] > 100) & (frame[..., 1] < 170) & (frame[..., 2] < 70)
+    )
+    assert orange.sum() > 100  # the path ahead is drawn
+    env.close()

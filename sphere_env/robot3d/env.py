@@ -51,6 +51,28 @@ __all__ = ["SphereRoll3DEnv", "MUJOCO_LOGGER"]
 MUJOCO_LOGGER = logging.getLogger("sphere_env.robot3d.mujoco")
 
 
+#: Colours of the reference path and of the robot's trail in rgb_array frames.
+PATH_RGBA = np.array([1.0, 0.55, 0.1, 1.0], dtype=np.float32)
+TRAIL_RGBA = np.array([0.15, 0.35, 0.9, 1.0], dtype=np.float32)
+
+
+def _draw_polyline(scene, points: np.ndarray, rgba: np.ndarray, width: float) -> None:
+    """Add a flat polyline on the floor to a ``mujoco.MjvScene`` (as long as it has room)."""
+    for p0, p1 in zip(points[:-1], points[1:], strict=True):
+        if scene.ngeom >= scene.maxgeom:
+            return
+        if np.allclose(p0, p1):
+            continue
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(
+            geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9), rgba
+        )
+        start = np.array([p0[0], p0[1], 0.002])
+        end = np.array([p1[0], p1[1], 0.002])
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, start, end)
+        scene.ngeom += 1
+
+
 def _log_mujoco_warning(message: str) -> None:
     MUJOCO_LOGGER.debug("MuJoCo warning: %s", message)
 
@@ -152,7 +174,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     for v1, set by the id). ``control_dt`` must be a whole multiple of
     ``physics_dt``: one step is ``mujoco.mj_step(model, data, nstep)`` in C.
     ``render_mode="rgb_array"`` needs an offscreen OpenGL context (``MUJOCO_GL=egl`` or
-    ``osmesa``; this module selects EGL on a headless Linux machine if ``MUJOCO_GL`` is unset).
+    ``osmesa``; this module selects EGL on a headless Linux machine if ``MUJOCO_GL`` is unset);
+    its frames show the episode's reference path (orange) and the robot's trail (blue).
 
     The attribute ``model`` is ``"rolling"``: the decoupled model whose coordinates and sign
     conventions (``x = -R phi``, ``y = R theta``) ``info["q"]`` uses, so model-based
@@ -252,6 +275,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         self._steps = 0
         self._finite = True
         self._ref[:] = evaluate(traj, 0.0)
+        self._trail = [data.qpos[:2].copy()]  # the centre's ground track, for render()
+        self._planned = None
         self._observe(0.0)
         return self._observation(), self._info()
 
@@ -283,6 +308,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
             mujoco.mj_forward(model, data)
         self._finite = finite
         self._steps += 1
+        if self.render_mode is not None:
+            self._trail.append(self.mj_data.qpos[:2].copy())
         self._ref[:] = ref
         reward = self._observe(ax * ax + ay * ay)
         terminated = not finite
@@ -397,6 +424,14 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         self.mj_data.mocap_pos[self._target_mocap] = (self._ref[0], self._ref[1], 0.0)
         mujoco.mj_forward(self.mj_model, self._render_data())
         self._renderer.update_scene(self._render_data_cache, camera="track")
+        if self._planned is None:  # the whole episode's reference, drawn on the floor
+            times = np.linspace(0.0, self.max_steps * self.control_dt, 200)
+            self._planned = np.array([evaluate(self.trajectory, t)[:2] for t in times])
+        scene = self._renderer.scene  # the reference (orange) and the trail (blue) on the floor
+        _draw_polyline(scene, self._planned, PATH_RGBA, 0.04 * self.params.radius)
+        trail = np.array(self._trail)
+        stride = max(1, len(trail) // 300)
+        _draw_polyline(scene, trail[::stride], TRAIL_RGBA, 0.06 * self.params.radius)
         return self._renderer.render().copy()
 
     def _render_data(self):

@@ -229,6 +229,7 @@ def summarize(rows: list[dict]) -> list[dict]:
                 "max_error_mean": float(np.mean([r["max_error"] for r in group])),
                 "effort_mean": float(np.mean([r["effort"] for r in group])),
                 "failed": int(sum(r["failed"] for r in group)),
+                "mujoco_warnings": int(sum(r.get("mujoco_warnings", 0) for r in group)),
             }
         )
     return out

@@ -77,6 +77,8 @@ def run_single(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
                 "torque": rec["torque"],
                 "dt": control_dt,
                 "nonfinite": bool(rec["nonfinite"]),
+                # the 3D env counts MuJoCo's instability warnings instead of printing them
+                "mujoco_warnings": getattr(env.unwrapped, "mujoco_warnings", None),
             }
         )
     env.close()
@@ -92,6 +94,8 @@ def episode_metrics(rec: dict, task: str) -> dict[str, float]:
     out = tracking_metrics(rec["position"], rec["reference"])
     out.update(torque_metrics(rec["torque"], rec["dt"]))
     out["failed"] = bool(rec["nonfinite"] or not out["max_error"] < FAIL_ERROR)
+    if rec.get("mujoco_warnings") is not None:
+        out["mujoco_warnings"] = int(rec["mujoco_warnings"])
     if task == "step":
         start, target = rec["position"][0], rec["reference"][0]
         dist = float(np.linalg.norm(target - start))

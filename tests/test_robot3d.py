@@ -380,9 +380,11 @@ def test_diverging_simulation_terminates_with_last_finite_state(
     assert terminated and info["nonfinite"]
     np.testing.assert_array_equal(env.mj_data.qpos, qpos)
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)
-    # The warning went to the logger: nothing on the console, no log file.
+    # The warning went to the logger: nothing on the console, no log file; it is counted.
     assert "WARNING" not in capfd.readouterr().out.upper()
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert info["mujoco_warnings"] >= 1
+    assert env.reset(seed=0)[1]["mujoco_warnings"] == 0  # counted per episode
 
 
 def test_custom_callable_trajectory():
@@ -552,3 +554,19 @@ def test_rgb_array_frames_draw_the_reference_path_and_the_trail():
     )
     assert orange.sum() > 100  # the path ahead is drawn
     env.close()
+
+
+def test_the_benchmark_rows_count_mujoco_warnings():
+    from baselines import LQR
+    from studies.episodes import episode_metrics, run_single
+
+    calm, wild = (
+        run_single("SphereRoll3D-v1", 0.1, "step", [0], LQR(0.1), kwargs)[0]
+        for kwargs in (
+            {"episode_time": 1.0},
+            {"episode_time": 1.0, "disturbance_torque": (1e9, -1e9)},
+        )
+    )
+    assert episode_metrics(calm, "step")["mujoco_warnings"] == 0
+    row = episode_metrics(wild, "step")
+    assert row["mujoco_warnings"] >= 1 and row["failed"]

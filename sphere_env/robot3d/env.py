@@ -160,7 +160,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     above the horizontal), ``slip_speed`` (m/s, the horizontal velocity of the shell's
     material point at the contact point; MuJoCo's contact is soft, the shell sinks about
     5e-7 m into the floor at the defaults and the contact point is halfway into that depth),
-    ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical),
+    ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical), ``mujoco_warnings``
+    (MuJoCo's instability warnings so far this episode; each ends the episode),
     ``pendulum_tilt`` (rad, the pendulum's angles ``(a_x, a_y)`` from the vertical as above but
     in the heading frame, whose x axis is the axle's ground projection), ``qpos`` and
     ``qvel`` (MuJoCo's state).
@@ -274,6 +275,7 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         self._torque[:] = 0.0
         self._steps = 0
         self._finite = True
+        self.mujoco_warnings = 0  # MuJoCo's instability warnings this episode
         self._ref[:] = evaluate(traj, 0.0)
         self._trail = [data.qpos[:2].copy()]  # the centre's ground track, for render()
         self._planned = None
@@ -298,9 +300,9 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         data.ctrl[0] = self._torque[0] + self.disturbance_torque[0]
         data.ctrl[1] = self._torque[1] + self.disturbance_torque[1]
         mujoco.mj_step(model, data, self.substeps)
-        finite = self._warning_count() == bad_before and bool(
-            np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()
-        )
+        warned = self._warning_count() - bad_before
+        self.mujoco_warnings += warned
+        finite = warned == 0 and bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
         if not finite:  # keep the last finite state
             mujoco.mj_resetData(model, data)
             data.qpos[:] = qpos0
@@ -351,6 +353,7 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
             "tracking_error": float(aux[AUX_ERR]),
             "torque": self._torque.copy(),
             "nonfinite": not self._finite,
+            "mujoco_warnings": self.mujoco_warnings,
             "heading": float(aux[AUX_HEADING]),
             "axle_tilt": float(aux[AUX_TILT]),
             "slip_speed": float(aux[AUX_SLIP]),

@@ -112,6 +112,15 @@ class AxisModel:
         """``n_a`` with the pendulum hanging straight down (``c = 1``)."""
         return float(self.linearizing_terms(0.0, 1.0, 0.0)[0])
 
+    def steady_acceleration(self) -> tuple[float, float]:
+        """``(angle, torque)`` per unit rolling acceleration ``a`` of the linear model with the
+        pendulum at a constant angle ``delta``: ``M0 (a, a) + G (0, delta) = B tau``, i.e.
+        ``[[-mgl, -kappa], [mgl, -1]] (delta, tau) = -M0 (1, 1)`` for ``a = 1``."""
+        _, _, m0 = self.linearized()
+        lhs = np.array([[-self.mgl, -self.kappa], [self.mgl, -1.0]])
+        angle, torque = np.linalg.solve(lhs, -m0.sum(axis=1))
+        return float(angle), float(torque)
+
     def linearized(self):
         """Continuous-time linearization about the hanging pendulum at rest.
 

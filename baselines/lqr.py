@@ -27,12 +27,18 @@ import numpy as np
 
 from ._common import AxisModel, BasePolicy, check_real, decode
 
-__all__ = ["LQR", "discrete_axis_model", "lqr_gain"]
+__all__ = ["LQR", "TUNED_WEIGHTS", "discrete_axis_model", "lqr_gain"]
 
 #: Default state weights on ``(q1 - q1_d, q2 - q2_d, dq1 - dq1_d, dq2 - dq2_d)`` (rad, rad/s).
 DEFAULT_STATE_WEIGHTS = (10.0, 0.0, 1.0, 0.1)
 #: Default torque weight (1 / (N m)^2).
 DEFAULT_TORQUE_WEIGHT = 4.0
+#: Tuned weights per controller model, picked from about 40 sets on the paper circle at 0.1 and
+#: 0.15 s (the benchmark's ``LQR-tuned``; also the MPC's default on the rolling model).
+TUNED_WEIGHTS = {
+    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
+    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
+}
 
 
 def discrete_axis_model(axis_model: AxisModel, control_dt: float):
@@ -132,12 +138,7 @@ class LQR(BasePolicy):
                 f"state_weights={self.state_weights.tolist()} do not stabilize the axis "
                 "(weight the position error, state_weights[0] > 0)"
             )
-        # Steady acceleration a with the pendulum at a constant angle delta (linear model):
-        # M0 (a, a) + G (0, delta) = B tau  ->  per unit a: [[-mgl, -kappa], [mgl, -1]] (delta, tau)
-        _, _, m0 = self.axis_model.linearized()
-        mgl, kappa = self.axis_model.mgl, self.axis_model.kappa
-        per_accel = np.linalg.solve(np.array([[-mgl, -kappa], [mgl, -1.0]]), -m0.sum(axis=1))
-        self.angle_per_accel, self.torque_per_accel = (float(v) for v in per_accel)
+        self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
 
     def _torque(self, obs):
         st = decode(obs, self.axis_model)

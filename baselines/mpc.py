@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ._common import AxisModel, BasePolicy, check_real, decode
-from .lqr import _weights, discrete_axis_model, lqr_gain
+from .lqr import TUNED_WEIGHTS, _weights, discrete_axis_model, lqr_gain
 
 __all__ = ["MPC", "DEFAULT_HORIZON_TIME"]
 
@@ -37,7 +37,10 @@ __all__ = ["MPC", "DEFAULT_HORIZON_TIME"]
 #: the torque at the start from rest; heavier ones gain < 1 % on the paper circle. Printed
 #: model: the LQR's defaults; heavier ones track its circle better but diverge on 0.3-0.5 m
 #: steps at 0.15 s (as the tuned LQR does there).
-DEFAULT_STATE_WEIGHTS = {"rolling": (300.0, 0.0, 5.0, 0.1), "paper": (10.0, 0.0, 1.0, 0.1)}
+DEFAULT_STATE_WEIGHTS = {
+    "rolling": TUNED_WEIGHTS["rolling"]["state_weights"],
+    "paper": (10.0, 0.0, 1.0, 0.1),
+}
 DEFAULT_TORQUE_WEIGHT = 1.0
 #: Default prediction horizon (s), at most :data:`MAX_DEFAULT_STEPS` control steps.
 DEFAULT_HORIZON_TIME = 1.5
@@ -137,10 +140,7 @@ class MPC(BasePolicy):
         self.lqr_gain = lqr_gain(self.a_d, self.b_d, q, r)[0]
         self.hessian, self.linear = condensed_qp(self.a_d, self.b_d, q, r, p, self.horizon)
         # The steady pendulum angle and torque per unit reference acceleration (as the LQR).
-        _, _, m0 = self.axis_model.linearized()
-        mgl, kappa = self.axis_model.mgl, self.axis_model.kappa
-        per_accel = np.linalg.solve(np.array([[-mgl, -kappa], [mgl, -1.0]]), -m0.sum(axis=1))
-        self.angle_per_accel, self.torque_per_accel = (float(v) for v in per_accel)
+        self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
         self.solver_failures = 0
         self._solvers: dict[int, tuple] = {}
 

@@ -33,48 +33,40 @@ __all__ = ["optimal_tracking", "WARM_START_POLICIES"]
 
 #: The policies whose closed-loop torques are tried as the warm start (the best is kept).
 WARM_START_POLICIES = ("LQR-tuned", "MPC", "LQR")
-_TUNED = {
-    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
-    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
-}
 # (rolling angle, pendulum angle, their rates) of each axis in the env's 8-vector, its action
 # column and the ground coordinate it moves: axis 0 (theta, alpha) -> y, axis 1 (phi, beta) -> x.
 _AXES = (((0, 1, 4, 5), 0, 1), ((2, 3, 6, 7), 1, 0))
 
 
 def _warm_policies(control_dt: float, params, model: str):
-    from .lqr import LQR
+    from .lqr import LQR, TUNED_WEIGHTS
     from .mpc import MPC
 
     return {
-        "LQR-tuned": LQR(control_dt, params=params, model=model, **_TUNED[model]),
+        "LQR-tuned": LQR(control_dt, params=params, model=model, **TUNED_WEIGHTS[model]),
         "MPC": MPC(control_dt, params=params, model=model),
         "LQR": LQR(control_dt, params=params, model=model),
     }
 
 
-def _episode(env, actions=None, policy=None, seed=None) -> dict[str, np.ndarray]:
-    """One episode from ``reset(seed)``: replaying ``actions`` or closing the loop with
-    ``policy``; the states, positions, references, applied torques and actions."""
+def _episode(env, policy, seed=None) -> dict[str, np.ndarray]:
+    """One closed-loop episode of ``policy`` from ``reset(seed)``: the states, positions,
+    references and applied torques."""
     obs, info = env.reset(seed=seed)
-    states, pos, ref, torque, acts = [env.unwrapped.state], [info["position"]], [], [], []
-    ref.append(info["reference"])
-    done, k = False, 0
+    states, pos, ref, torque = [env.unwrapped.state], [info["position"]], [info["reference"]], []
+    done = False
     while not done:
-        act = actions[k] if actions is not None else policy.predict(obs)[0]
-        obs, _, terminated, truncated, info = env.step(act)
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
         states.append(env.unwrapped.state)
         pos.append(info["position"])
         ref.append(info["reference"])
         torque.append(info["torque"])
-        acts.append(np.asarray(act, dtype=np.float64))
-        done, k = terminated or truncated, k + 1
+        done = terminated or truncated
     return {
         "state": np.array(states),
         "position": np.array(pos),
         "reference": np.array(ref),
         "torque": np.array(torque),
-        "actions": np.array(acts),
     }
 
 
@@ -118,14 +110,17 @@ def _ground_scale(k: np.ndarray, ground: int) -> float:
     return float((k[K_GX] if ground == 0 else k[K_GY]) * k[K_R])
 
 
+def _axis_states(step, x0: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """One axis's states ``(4, N)`` after each of the torques ``(N,)`` from ``x0`` (4,)."""
+    return np.asarray(step.mapaccum(len(torque))(x0, torque.reshape(1, -1)))
+
+
 def _simulate(step, x0: np.ndarray, torque: np.ndarray) -> np.ndarray:
     """States ``(N + 1, 8)`` from ``x0`` under ``torque`` (N, 2), by the CasADi step."""
     states = np.empty((len(torque) + 1, 8))
     states[0] = x0
     for cols, act_col, _ in _AXES:
-        cols = list(cols)
-        traj = step.mapaccum(len(torque))(x0[cols], torque[:, act_col].reshape(1, -1))
-        states[1:, cols] = np.asarray(traj).T
+        states[1:, list(cols)] = _axis_states(step, x0[list(cols)], torque[:, act_col]).T
     return states
 
 
@@ -234,7 +229,7 @@ def optimal_tracking(
 
     # Warm starts: the closed-loop episodes of the classical policies, best first.
     tries = {
-        name: _episode(env, policy=policy, seed=seed)
+        name: _episode(env, policy, seed=seed)
         for name, policy in _warm_policies(base.control_dt, base.params, model).items()
     }
     scores = {name: _rms(ep["position"], ep["reference"]) for name, ep in tries.items()}
@@ -255,8 +250,7 @@ def optimal_tracking(
 
         def sse(u, cols=cols, ground=ground, scale=scale):
             """Squared error of this axis under torques ``u``, on the optimizer's model."""
-            traj = np.asarray(step.mapaccum(len(u))(x0[cols], u.reshape(1, -1)))
-            q1 = np.concatenate([[x0[cols[0]]], traj[0]])
+            q1 = np.concatenate([[x0[cols[0]]], _axis_states(step, x0[cols], u)[0]])
             return float(np.sum((scale * q1 - reference[:, ground]) ** 2))
 
         # Each warm start's own torques are candidates too: never worse than any policy.

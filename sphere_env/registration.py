@@ -27,21 +27,23 @@ def _model(env_id: str, kwargs: dict) -> str:
     return model
 
 
-def make_v0(**kwargs) -> SphereRollEnv:
-    return SphereRollEnv(model=_model("SphereRoll-v0", kwargs), **kwargs)
+def _env_maker(env_id: str):
+    def make(**kwargs) -> SphereRollEnv:
+        return SphereRollEnv(model=_model(env_id, kwargs), **kwargs)
+
+    return make
 
 
-def make_v1(**kwargs) -> SphereRollEnv:
-    return SphereRollEnv(model=_model("SphereRoll-v1", kwargs), **kwargs)
+def _vector_maker(env_id: str):
+    def make(num_envs: int = 1, **kwargs):
+        from .vector import SphereRollVectorEnv
+
+        return SphereRollVectorEnv(num_envs, model=_model(env_id, kwargs), **kwargs)
+
+    return make
 
 
-def make_vec_v0(num_envs: int = 1, **kwargs):
-    from .vector import SphereRollVectorEnv
-
-    return SphereRollVectorEnv(num_envs, model=_model("SphereRoll-v0", kwargs), **kwargs)
-
-
-def make_vec_v1(num_envs: int = 1, **kwargs):
-    from .vector import SphereRollVectorEnv
-
-    return SphereRollVectorEnv(num_envs, model=_model("SphereRoll-v1", kwargs), **kwargs)
+make_v0 = _env_maker("SphereRoll-v0")
+make_v1 = _env_maker("SphereRoll-v1")
+make_vec_v0 = _vector_maker("SphereRoll-v0")
+make_vec_v1 = _vector_maker("SphereRoll-v1")

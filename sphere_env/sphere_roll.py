@@ -14,7 +14,7 @@ from .dynamics import check_model, model_constants
 from .episode import check_action, noisy_observation, randomized_plant, reset_episode
 from .rendering import RendererOwner
 from .task import OBS_HIGH, Obs
-from .trajectories import evaluate
+from .trajectories import evaluate, path_positions
 
 __all__ = ["SphereRollEnv", "Obs"]
 
@@ -254,8 +254,7 @@ class SphereRollEnv(ConfiguredEnv, RendererOwner, gym.Env):
 
             self._renderer = TopViewRenderer(self.render_mode, self.metadata["render_fps"])
         if self._planned is None:  # the reference over the whole episode fixes the view
-            times = np.linspace(0.0, self.max_steps * self.control_dt, 400)
-            self._planned = np.array([evaluate(self.trajectory, t)[:2] for t in times])
+            self._planned = path_positions(self.trajectory, self.max_steps * self.control_dt, 400)
         state = self._row[kn.STATE]
         return self._renderer.draw(
             self._history,

@@ -30,6 +30,7 @@ __all__ = [
     "sample_task",
     "as_trajectory",
     "evaluate",
+    "path_positions",
 ]
 
 #: Names of the randomized tasks.
@@ -178,3 +179,9 @@ def evaluate(traj, t: float) -> np.ndarray:
             f"trajectory must return three finite length-2 arrays at t={t}, got {out!r}"
         )
     return out
+
+
+def path_positions(traj, duration: float, count: int) -> np.ndarray:
+    """Positions ``(count, 2)`` of any path at ``count`` instants evenly spread over
+    ``[0, duration]`` (to draw the whole path of an episode)."""
+    return np.array([evaluate(traj, t)[:2] for t in np.linspace(0.0, duration, count)])

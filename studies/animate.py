@@ -20,7 +20,7 @@ import sphere_env  # noqa: F401
 from baselines import LQR
 from sphere_env.cli import HelpFormatter
 from sphere_env.rendering import SIZE, TopViewRenderer
-from sphere_env.trajectories import PAPER_CIRCLE
+from sphere_env.trajectories import PAPER_CIRCLE, path_positions
 
 __all__ = ["frames", "main", "write_gif"]
 
@@ -37,8 +37,7 @@ def frames(control_dt: float = 0.1, episode_time: float = 20.0, every: int = 1):
         height=SIZE,
     )
     top = TopViewRenderer("rgb_array", fps=max(1, round(1 / control_dt)))
-    times = np.linspace(0.0, env.unwrapped.max_steps * control_dt, 400)
-    planned = np.array([PAPER_CIRCLE(t)[0] for t in times])
+    planned = path_positions(PAPER_CIRCLE, env.unwrapped.max_steps * control_dt, 400)
     policy = LQR(control_dt)
     obs, info = env.reset(seed=0)
     history = [(info["position"], info["reference"])]

@@ -17,7 +17,7 @@ from ..dynamics import model_constants
 from ..episode import check_action, noisy_observation, reset_episode
 from ..rendering import RendererOwner
 from ..task import OBS_DIM, OBS_HIGH
-from ..trajectories import evaluate
+from ..trajectories import evaluate, path_positions
 from ._headless import offscreen_renderer
 from .kinematics import (
     AUX3D_DIM,
@@ -428,8 +428,7 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         mujoco.mj_forward(self.mj_model, self._render_data())
         self._renderer.update_scene(self._render_data_cache, camera="track")
         if self._planned is None:  # the whole episode's reference, drawn on the floor
-            times = np.linspace(0.0, self.max_steps * self.control_dt, 200)
-            self._planned = np.array([evaluate(self.trajectory, t)[:2] for t in times])
+            self._planned = path_positions(self.trajectory, self.max_steps * self.control_dt, 200)
         scene = self._renderer.scene  # the reference (orange) and the trail (blue) on the floor
         _draw_polyline(scene, self._planned, PATH_RGBA, 0.04 * self.params.radius)
         trail = np.array(self._trail)

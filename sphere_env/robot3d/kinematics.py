@@ -84,6 +84,20 @@ def state_to_mujoco(state, params: SphereParams | dict | None = None, height: fl
     return qpos, qvel
 
 
+@numba.njit(cache=True, inline="always")
+def _tilts(ux, uy, uz, dux, duy, duz):
+    """``(a_x, a_y, da_x/dt, da_y/dt)`` of a unit vector ``u = R_x(a_x) R_y(a_y) (0, 0, -1)``
+    and its rate ``du``: ``a_x = atan2(u_y, -u_z)``, ``a_y = atan2(-u_x, |(u_y, u_z)|)``."""
+    rho2 = uy * uy + uz * uz
+    rho = math.sqrt(rho2)
+    if rho < 1e-12:
+        rho = 1e-12
+        rho2 = 1e-24
+    rate_x = (-uz * duy + uy * duz) / rho2
+    rate_y = -dux * rho + ux * (uy * duy + uz * duz) / rho
+    return math.atan2(uy, -uz), math.atan2(-ux, rho), rate_x, rate_y
+
+
 @numba.njit(cache=True)
 def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux, heading_frame=False):
     """Write the observation and the 3D extras ``aux`` from ``qpos``, ``qvel``; return the reward.
@@ -130,15 +144,7 @@ def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux, heading_fr
     duy = pwz * ux - pwx * uz
     duz = pwx * uy - pwy * ux
     # pendulum angles from the downward vertical: u = R_x(ang_x) R_y(ang_y) (0, 0, -1)
-    rho2 = uy * uy + uz * uz
-    rho = math.sqrt(rho2)
-    if rho < 1e-12:
-        rho = 1e-12
-        rho2 = 1e-24
-    ang_x = math.atan2(uy, -uz)
-    ang_y = math.atan2(-ux, rho)
-    rate_x = (-uz * duy + uy * duz) / rho2
-    rate_y = -dux * rho + ux * (uy * duy + uz * duz) / rho
+    ang_x, ang_y, rate_x, rate_y = _tilts(ux, uy, uz, dux, duy, duz)
     px, py, pz = qpos[0], qpos[1], qpos[2]
     vx, vy = qvel[0], qvel[1]
     heading = math.atan2(r10, r00)
@@ -147,22 +153,14 @@ def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux, heading_fr
     # rate, d(heading)/dt from d(axle)/dt = omega x axle
     hx = ch * ux + sh * uy
     hy = -sh * ux + ch * uy
-    dr00 = wy * r20 - wz * r10
-    dr10 = wz * r00 - wx * r20
-    flat = r00 * r00 + r10 * r10
-    heading_rate = (r00 * dr10 - r10 * dr00) / flat if flat > 1e-12 else 0.0
     if heading_frame:
+        dr00 = wy * r20 - wz * r10
+        dr10 = wz * r00 - wx * r20
+        flat = r00 * r00 + r10 * r10
+        heading_rate = (r00 * dr10 - r10 * dr00) / flat if flat > 1e-12 else 0.0
         dhx = ch * dux + sh * duy + heading_rate * hy
         dhy = -sh * dux + ch * duy - heading_rate * hx
-        hrho2 = hy * hy + uz * uz
-        hrho = math.sqrt(hrho2)
-        if hrho < 1e-12:
-            hrho = 1e-12
-            hrho2 = 1e-24
-        obs_ang_x = math.atan2(hy, -uz)
-        obs_ang_y = math.atan2(-hx, hrho)
-        obs_rate_x = (-uz * dhy + hy * duz) / hrho2
-        obs_rate_y = -dhx * hrho + hx * (hy * dhy + uz * duz) / hrho
+        obs_ang_x, obs_ang_y, obs_rate_x, obs_rate_y = _tilts(hx, hy, uz, dhx, dhy, duz)
         local = np.empty(6)
         for j in range(3):  # position, velocity, acceleration of the reference
             local[2 * j] = ch * ref[2 * j] + sh * ref[2 * j + 1]

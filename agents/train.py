@@ -169,11 +169,7 @@ def check_args(args: Args) -> None:
         raise ValueError(f"eval_episodes must be >= 1, got {args.eval_episodes!r}")
     if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
         raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
-    hp = apply_overrides(
-        load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
-    )
-    check_hyperparam_keys(args.algo, hp)
-    own, _ = resolve_hyperparams(hp, args.control_dt)
+    hyperparams_of(args)
     # The env checks control_dt, env kwargs and the rest: build one and throw it away.
     make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args)).close()
     out = Path(args.out)
@@ -202,13 +198,23 @@ def env_kwargs(args: Args) -> dict[str, Any]:
     return out
 
 
+def hyperparams_of(args: Args) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """``(hyperparameters, agents.train settings, algorithm keyword arguments)`` of a run: the
+    YAML entry with the ``--hyperparams`` overrides, its keys checked."""
+    hp = apply_overrides(
+        load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
+    )
+    check_hyperparam_keys(args.algo, hp)
+    own, kwargs = resolve_hyperparams(hp, args.control_dt)
+    return hp, own, kwargs
+
+
 def check_hyperparam_keys(algo: str, hp: dict[str, Any]) -> None:
     """Every key is an agents.train setting or an argument of the algorithm's constructor."""
     import inspect
 
     allowed = set(OWN_KEYS) | set(inspect.signature(algorithm(algo).__init__).parameters)
-    allowed -= {"self", "env", "policy", "seed", "device", "verbose", "tensorboard_log"}
-    allowed |= {"policy"}
+    allowed -= {"self", "env", "seed", "device", "verbose", "tensorboard_log"}
     unknown = sorted(set(hp) - allowed)
     if unknown:
         raise ValueError(
@@ -371,10 +377,7 @@ def train(
     """
     check_args(args)
     start = time.time()
-    hp = apply_overrides(
-        load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
-    )
-    own, kwargs = resolve_hyperparams(hp, args.control_dt)
+    hp, own, kwargs = hyperparams_of(args)
     seed_everything(args.seed, args.threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -39,8 +39,8 @@ from sphere_env.checks import choice
 from sphere_env.cli import HelpFormatter
 
 from .algos import ALGOS
-from .hyperparameters import apply_overrides, load_hyperparams, resolve_hyperparams
-from .train import Args, check_args, train
+from .hyperparameters import apply_overrides, load_hyperparams
+from .train import Args, check_args, hyperparams_of, train
 
 __all__ = ["SEARCH_SPACES", "TuneArgs", "best_hyperparams", "make_storage", "main", "run"]
 
@@ -126,12 +126,16 @@ def _to_yaml_value(value: Any) -> str:
     return json.dumps(value) if isinstance(value, list) else str(value)
 
 
+def _sampled_overrides(algo: str, trial) -> list[str]:
+    """The ``key=value`` overrides of the values ``trial`` samples from the search space."""
+    return [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[algo](trial).items()]
+
+
 def overrides_of(params: dict[str, Any], algo: str) -> list[str]:
     """The ``key=value`` overrides of a trial's parameters (replays its search space)."""
     import optuna
 
-    trial = optuna.trial.FixedTrial(params)
-    return [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[algo](trial).items()]
+    return _sampled_overrides(algo, optuna.trial.FixedTrial(params))
 
 
 class ReportEvaluation(BaseCallback):
@@ -167,11 +171,9 @@ def check_tune_args(args: TuneArgs) -> None:
     if args.startup_trials < 0:
         raise ValueError(f"startup_trials must be >= 0, got {args.startup_trials!r}")
     check_storage(args.storage)
-    check_args(_train_args(args, [], Path(args.out)))
     if args.n_envs is not None and args.n_envs < 1:
         raise ValueError(f"n_envs must be an integer >= 1, got {args.n_envs!r}")
-    hp = apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
-    resolve_hyperparams(hp, args.control_dt)
+    check_args(_train_args(args, [], Path(args.out)))  # env, period, fixed hyperparameters
 
 
 def _train_args(args: TuneArgs, overrides: list[str], out: Path) -> Args:
@@ -200,11 +202,9 @@ def fixed_overrides(args: TuneArgs) -> list[str]:
 def objective(args: TuneArgs, trial) -> float:
     import optuna
 
-    overrides = [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[args.algo](trial).items()]
     out = Path(args.out) / args.study_name / f"trial_{trial.number:04d}"
-    train_args = _train_args(args, overrides, out)
-    hp = apply_overrides(load_hyperparams(args.algo, args.env), train_args.hyperparams)
-    own, _ = resolve_hyperparams(hp, args.control_dt)
+    train_args = _train_args(args, _sampled_overrides(args.algo, trial), out)
+    _, own, _ = hyperparams_of(train_args)
     report = ReportEvaluation(trial, float(own.get("reward_scale", 1.0)))
     record = train(train_args, after_eval=report)
     trial.set_user_attr("run_dir", str(out))

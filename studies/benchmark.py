@@ -253,15 +253,18 @@ def optimal_rows(cfg: Config, summary: list[dict], reference_rows=None) -> list[
         best = float(np.mean([r["rms_error"] for r in found]))
         entry = {"env": env_id, "control_dt": dt, "task": task, "optimal_rms": best}
         for s in summary:
-            if (s["env"], s["control_dt"], s["task"], s["condition"]) == (
+            if s["condition"] == "nominal" and (s["env"], s["control_dt"], s["task"]) == (
                 env_id,
                 dt,
                 task,
-                "nominal",
             ):
                 entry[s["policy"]] = s["rms_error_mean"] / best
         out.append(entry)
     return out
+
+
+def _ratio_cells(row: dict, policies) -> list[str]:
+    return [f"{row[p]:.2f}x" if p in row and math.isfinite(row[p]) else "-" for p in policies]
 
 
 def optimal_markdown(rows: list[dict], policies) -> str:
@@ -270,7 +273,7 @@ def optimal_markdown(rows: list[dict], policies) -> str:
         "|---|---|---|---|" + "---|" * len(policies),
     ]
     for r in rows:
-        cells = [f"{r[p]:.2f}x" if p in r and math.isfinite(r[p]) else "-" for p in policies]
+        cells = _ratio_cells(r, policies)
         lines.append(
             f"| {r['env']} | {r['control_dt']:g} | {r['task']} | {1000 * r['optimal_rms']:.2f} | "
             + " | ".join(cells)
@@ -300,13 +303,6 @@ def best_by_family(summary: list[dict], task: str = "paper_circle") -> list[dict
 
 
 # -- output -----------------------------------------------------------------------------------
-def fmt_mm(value: float) -> str:
-    if not math.isfinite(value):
-        return "nan"
-    mm = 1000.0 * value
-    return f"{mm:.1f}" if mm < 1000 else f"{value:.3g} m"
-
-
 def table_rows(summary: list[dict], policies, condition_filter=None):
     """Rows ``(env, dt, task, condition, cells...)`` of mean RMS in mm per policy."""
     cells: dict[tuple, dict] = defaultdict(dict)
@@ -315,7 +311,7 @@ def table_rows(summary: list[dict], policies, condition_filter=None):
             continue
         mark = "*" if s["failed"] else ""
         cells[(s["env"], s["control_dt"], s["task"], s["condition"])][s["policy"]] = (
-            fmt_mm(s["rms_error_mean"]) + mark
+            reports.fmt_mm(s["rms_error_mean"]) + mark
         )
     return [(*key, *(cells[key].get(p, "-") for p in policies)) for key in cells]
 
@@ -354,7 +350,7 @@ def print_optimal(rows: list[dict], policies) -> None:
     for col in ("env", "dt s", "task", "optimal mm", *policies):
         table.add_column(col, justify="left" if col in ("env", "task") else "right")
     for r in rows:
-        cells = [f"{r[p]:.2f}x" if p in r and math.isfinite(r[p]) else "-" for p in policies]
+        cells = _ratio_cells(r, policies)
         table.add_row(
             short_env(r["env"]),
             f"{r['control_dt']:g}",
@@ -377,7 +373,9 @@ def markdown_table(summary: list[dict], policies, task="paper_circle") -> str:
     return "\n".join(lines)
 
 
-def write_outputs(out: Path, cfg: Config, rows, summary, traces, seed_study=((), ())) -> None:
+def write_outputs(
+    out: Path, cfg: Config, rows, summary, traces, seed_study=((), ()), limits=None
+) -> None:
     """Write the results; no wall-clock fields, so the same run gives the same files."""
     out.mkdir(parents=True, exist_ok=True)
     seed_rows, seed_summary = seed_study
@@ -404,7 +402,8 @@ def write_outputs(out: Path, cfg: Config, rows, summary, traces, seed_study=((),
         },
     )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
-    limits = optimal_rows(cfg, summary)
+    if limits is None:
+        limits = optimal_rows(cfg, summary)
     if limits:
         reports.write_json(out / "optimal.json", limits)
         (out / "optimal_table.md").write_text(optimal_markdown(limits, cfg.policies) + "\n")
@@ -483,8 +482,9 @@ def main(argv: list[str] | None = None) -> int:
     seed_study = run_seed_study(cfg)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
-    print_optimal(optimal_rows(cfg, summary), cfg.policies)
-    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study)
+    limits = optimal_rows(cfg, summary)
+    print_optimal(limits, cfg.policies)
+    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study, limits)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0
 

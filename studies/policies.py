@@ -26,6 +26,7 @@ from collections.abc import Callable
 
 from agents import available, load_pretrained
 from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
+from baselines.lqr import TUNED_WEIGHTS
 
 __all__ = [
     "CLASSICAL",
@@ -44,11 +45,8 @@ LEARNED = ("PPO", "SAC")
 POLICIES = CLASSICAL + LEARNED
 #: Tuned computed-torque gains.
 CT_TUNED = {"kp": 9.0, "kv": 6.0}
-#: Tuned LQR weights per controller model.
-LQR_TUNED = {
-    "rolling": {"state_weights": (300.0, 0.0, 5.0, 0.1), "torque_weight": 1.0},
-    "paper": {"state_weights": (100.0, 0.0, 3.0, 0.1), "torque_weight": 1.0},
-}
+#: Tuned LQR weights per controller model (``baselines.lqr.TUNED_WEIGHTS``).
+LQR_TUNED = TUNED_WEIGHTS
 #: Shortest control period (s) the benchmark runs MPC at.
 MPC_MIN_DT = 0.01
 

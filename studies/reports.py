@@ -41,6 +41,14 @@ def fmt_sig(value) -> str:
     return f"{value:.3g}"
 
 
+def fmt_mm(value: float) -> str:
+    """A length in m as mm with one decimal, or in m (3 significant digits) from 1 m on."""
+    if not math.isfinite(value):
+        return "nan"
+    mm = 1000.0 * value
+    return f"{mm:.1f}" if mm < 1000 else f"{value:.3g} m"
+
+
 def fmt_fixed(value, digits: int = 3) -> str:
     """``digits`` decimals, scientific notation out of range, ``-`` for NaN."""
     if isinstance(value, float):

@@ -30,6 +30,7 @@ from agents.pretrained import training_seeds
 
 from .episodes import episode_metrics, run_episodes
 from .policies import make_policy
+from .reports import fmt_mm
 
 __all__ = ["REFERENCES", "iqm", "iqm_interval", "markdown", "run", "summarize"]
 
@@ -148,10 +149,6 @@ def summarize(rows: list[dict], found: dict[tuple, list[int]]) -> list[dict]:
     return out
 
 
-def _mm(value: float) -> str:
-    return f"{1000 * value:.1f}" if value < 1.0 else f"{value:.3g} m"
-
-
 def markdown(summary: list[dict], episodes: int) -> str:
     """The seed table (mm), with a header saying what each column is."""
     lines = [
@@ -170,13 +167,13 @@ def markdown(summary: list[dict], episodes: int) -> str:
     ]
     for s in summary:
         per_seed = " / ".join(
-            f"{seed}{'*' if seed == s['shipped_seed'] else ''}: {_mm(v)}"
+            f"{seed}{'*' if seed == s['shipped_seed'] else ''}: {fmt_mm(v)}"
             for seed, v in zip(s["training_seeds"], s["per_seed_rms"], strict=True)
         )
         lines.append(
             f"| {s['policy']} | {s['env']} | {s['control_dt']:g} | {s['task']} | {per_seed} | "
-            f"{_mm(s['mean'])} +- {_mm(s['std'])} | {_mm(s['iqm'])} "
-            f"[{_mm(s['iqm_low'])}, {_mm(s['iqm_high'])}] | {s['failed']}/{s['runs']} | "
-            f"{_mm(s['LQR_iqm'])} | {_mm(s['LQR-tuned_iqm'])} |"
+            f"{fmt_mm(s['mean'])} +- {fmt_mm(s['std'])} | {fmt_mm(s['iqm'])} "
+            f"[{fmt_mm(s['iqm_low'])}, {fmt_mm(s['iqm_high'])}] | {s['failed']}/{s['runs']} | "
+            f"{fmt_mm(s['LQR_iqm'])} | {fmt_mm(s['LQR-tuned_iqm'])} |"
         )
     return "\n".join(lines) + "\n"

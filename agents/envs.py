@@ -56,9 +56,9 @@ class MixedTaskVectorEnv(VectorEnv):
     Notes
     -----
     ``reset(seed=s)`` seeds global sub-env ``i`` with ``s + i``. Autoreset mode is
-    ``NEXT_STEP``, as in each group. ``reset(options={"reset_mask": m})`` resets the groups
-    whose sub-envs are all in ``m`` (a group's sub-envs share one episode length, so they finish
-    together); a mask that splits a group raises ``ValueError``.
+    ``NEXT_STEP``, as in each group. ``reset(options={"reset_mask": m})`` resets the sub-envs
+    in ``m`` through each group's own partial reset (episodes that end early, e.g. when the
+    3D robot's simulation becomes unstable, finish at different steps).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -152,14 +152,11 @@ class MixedTaskVectorEnv(VectorEnv):
         infos = []
         for group, sl, s in zip(self.groups, self.slices, seeds, strict=True):
             part = mask[sl]
-            if part.all():
-                group_obs, info = group.reset(seed=s, options=options or None)
+            if part.any():
+                # a group resets whole, or its masked sub-envs (the groups' own partial reset)
+                group_options = options if part.all() else {**options, "reset_mask": part}
+                group_obs, info = group.reset(seed=s, options=group_options or None)
                 obs[sl] = group_obs
-            elif part.any():
-                raise ValueError(
-                    "reset_mask must cover whole task groups of MixedTaskVectorEnv, got "
-                    f"{mask.tolist()}"
-                )
             else:
                 info = {}
             infos.append(info)

@@ -111,6 +111,14 @@ class Args:
         default=None, metadata={"help": "write the best policy as a shipped agent into DIR"}
     )
     threads: int = field(default=1, metadata={"help": "torch threads"})
+    init_from: str | None = field(
+        default=None,
+        metadata={"help": "PPO: start the actor and observation statistics from this agent (.pt)"},
+    )
+    critic_warmup: int = field(
+        default=0,
+        metadata={"help": "with --init-from: env steps that train only the critic"},
+    )
     verbose: int = field(default=0, metadata={"help": "SB3 verbosity"})
 
 
@@ -167,6 +175,15 @@ def check_args(args: Args) -> None:
             raise ValueError(f"{name} must be >= 0, got {getattr(args, name)!r}")
     if args.eval_episodes < 1:
         raise ValueError(f"eval_episodes must be >= 1, got {args.eval_episodes!r}")
+    if args.critic_warmup < 0:
+        raise ValueError(f"critic_warmup must be >= 0, got {args.critic_warmup!r}")
+    if args.init_from is not None:
+        if args.algo != "ppo":
+            raise ValueError(f"init_from works with algo='ppo' only, got algo={args.algo!r}")
+        if not Path(args.init_from).is_file():
+            raise ValueError(
+                f"init_from must be a shipped agent's .pt file, got {args.init_from!r}"
+            )
     if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
         raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
     hyperparams_of(args)
@@ -296,6 +313,68 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
     return env
 
 
+def init_from_agent(model, env: VecEnv, path: str) -> None:
+    """Copy a shipped PPO agent's actor into ``model`` and its observation statistics into
+    ``env``'s VecNormalize, for fine-tuning (the critic and the action noise start afresh).
+    """
+    from .pretrained import load_policy
+
+    agent = load_policy(Path(path))
+    if agent.algo != "ppo":
+        raise ValueError(f"init_from must be a PPO agent, got a {agent.algo} agent ({path})")
+    sources = [m for m in agent.actor if isinstance(m, torch.nn.Linear)]
+    policy = model.policy
+    targets = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    targets.append(policy.action_net)
+    shapes = [tuple(m.weight.shape) for m in sources]
+    if shapes != [tuple(m.weight.shape) for m in targets]:
+        raise ValueError(
+            f"init_from's actor has layers {shapes}, the model's "
+            f"{[tuple(m.weight.shape) for m in targets]}: use the same policy net_arch"
+        )
+    with torch.no_grad():
+        for src, dst in zip(sources, targets, strict=True):
+            dst.weight.copy_(src.weight)
+            dst.bias.copy_(src.bias)
+    norm = agent.metadata.get("obs_norm")
+    while not isinstance(env, VecNormalize) and isinstance(env, VecEnvWrapper):
+        env = env.venv
+    if isinstance(env, VecNormalize) and norm is not None:
+        env.obs_rms.mean = np.asarray(norm["mean"], dtype=np.float64)
+        env.obs_rms.var = np.asarray(norm["var"], dtype=np.float64)
+        env.obs_rms.count = 1e6  # the agent's statistics, moved slowly by the new env's data
+
+
+class CriticWarmup(BaseCallback):
+    """Train only PPO's critic for the first ``steps`` env steps (the actor's grads are off),
+    so that a copied actor is not moved by the advantages of an untrained critic.
+    """
+
+    def __init__(self, steps: int):
+        super().__init__()
+        self.steps = int(steps)
+
+    def _actor_parameters(self):
+        policy = self.model.policy
+        yield from policy.mlp_extractor.policy_net.parameters()
+        yield from policy.action_net.parameters()
+        yield policy.log_std
+
+    def _set(self, trainable: bool) -> None:
+        for param in self._actor_parameters():
+            param.requires_grad_(trainable)
+
+    def _on_training_start(self) -> None:
+        self._set(False)
+
+    def _on_rollout_end(self) -> None:
+        # called before each update: the actor trains once the warm-up steps have run
+        self._set(self.num_timesteps > self.steps)
+
+    def _on_step(self) -> bool:
+        return True
+
+
 class FixedSeedEvalCallback(EvalCallback):
     """EvalCallback on the same evaluation episodes every time (eval env reseeded first).
 
@@ -414,10 +493,14 @@ def train(
             tensorboard_log=str(out / "tb") if args.tensorboard else None,
             **kwargs,
         )
+        if args.init_from is not None:
+            init_from_agent(model, env, args.init_from)
     done_steps = model.num_timesteps
 
     eval_env = build_env(args, own, 3, gamma, training=False)
     callbacks = list(callbacks or [])
+    if args.critic_warmup > 0 and resumed_from is None:
+        callbacks.append(CriticWarmup(args.critic_warmup))
     if args.eval_freq > 0:
         eval_cb = FixedSeedEvalCallback(
             eval_env,

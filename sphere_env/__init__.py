@@ -43,10 +43,15 @@ for _version in ("v0", "v1"):
 
 # The full 3D robot needs the optional [mujoco] extra.
 if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v0" not in registry:
-    register(id="SphereRoll3D-v0", entry_point="sphere_env.robot3d:SphereRoll3DEnv")
+    register(
+        id="SphereRoll3D-v0",
+        entry_point="sphere_env.robot3d:SphereRoll3DEnv",
+        vector_entry_point="sphere_env.robot3d:SphereRoll3DVectorEnv",
+    )
 if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v1" not in registry:
     register(
         id="SphereRoll3D-v1",
         entry_point="sphere_env.robot3d:SphereRoll3DEnv",
+        vector_entry_point="sphere_env.robot3d:SphereRoll3DVectorEnv",
         kwargs={"frame": "heading"},
     )

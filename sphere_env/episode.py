@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -17,6 +19,7 @@ __all__ = [
     "reset_episode",
     "noisy_observation",
     "randomized_plant",
+    "vector_reset_arguments",
 ]
 
 RESET_OPTIONS = ("trajectory", "initial_state")
@@ -78,6 +81,40 @@ def episode_setup(task, trajectory, initial_state, rng: np.random.Generator, k: 
         phi = start[0] / (k[K_GX] * k[K_R])
         state = np.array([theta, theta, phi, phi, 0.0, 0.0, 0.0, 0.0])  # hanging, at rest
     return traj, state, path_params, custom
+
+
+def vector_reset_arguments(num_envs: int, seed, options) -> tuple[list, np.ndarray, Any, dict]:
+    """Check a vector env's ``reset(seed, options)``: per-sub-env seeds, the reset mask, the
+    initial states (``(num_envs, 8)`` or None) and the options, as the vector envs read them.
+    """
+    n = num_envs
+    if seed is None:
+        seeds = [None] * n
+    elif checks.is_integer(seed):
+        seeds = [int(seed) + i for i in range(n)]
+    else:
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {seed!r}")
+    options = check_reset_options(options, ("trajectory", "initial_state", "reset_mask"))
+    mask = options.get("reset_mask")
+    if mask is None:
+        mask = np.ones(n, dtype=np.bool_)
+    else:
+        mask = np.asarray(mask)
+        if mask.shape != (n,) or mask.dtype != np.bool_:
+            raise ValueError(f"reset_mask must be a boolean array of shape ({n},)")
+    initial = options.get("initial_state")
+    if initial is not None:
+        initial = np.asarray(initial, dtype=np.float64)
+        if initial.shape == (8,):
+            initial = np.broadcast_to(initial, (n, 8))
+        if initial.shape != (n, 8) or not np.all(np.isfinite(initial)):
+            raise ValueError(
+                f"initial_state must be 8 finite numbers or an array ({n}, 8), "
+                f"got shape {initial.shape}"
+            )
+    return seeds, mask, initial, options
 
 
 def check_action(action, reset_done: bool) -> np.ndarray:

@@ -14,7 +14,7 @@ from . import _kernels as kn
 from . import checks
 from .config import ConfiguredEnv, EnvConfig
 from .dynamics import check_model, model_constants
-from .episode import check_reset_options, episode_setup, noisy_observation, randomized_plant
+from .episode import episode_setup, noisy_observation, randomized_plant, vector_reset_arguments
 from .task import OBS_DIM, OBS_HIGH
 from .trajectories import as_trajectory, evaluate
 
@@ -133,32 +133,7 @@ class SphereRollVectorEnv(ConfiguredEnv, VectorEnv):
     # -- gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed=None, options: dict[str, Any] | None = None):
         n = self.num_envs
-        if seed is None:
-            seeds = [None] * n
-        elif checks.is_integer(seed):
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {seed!r}")
-        options = check_reset_options(options, ("trajectory", "initial_state", "reset_mask"))
-        mask = options.get("reset_mask")
-        if mask is None:
-            mask = np.ones(n, dtype=np.bool_)
-        else:
-            mask = np.asarray(mask)
-            if mask.shape != (n,) or mask.dtype != np.bool_:
-                raise ValueError(f"reset_mask must be a boolean array of shape ({n},)")
-        initial = options.get("initial_state")
-        if initial is not None:
-            initial = np.asarray(initial, dtype=np.float64)
-            if initial.shape == (8,):
-                initial = np.broadcast_to(initial, (n, 8))
-            if initial.shape != (n, 8) or not np.all(np.isfinite(initial)):
-                raise ValueError(
-                    f"initial_state must be 8 finite numbers or an array ({n}, 8), "
-                    f"got shape {initial.shape}"
-                )
+        seeds, mask, initial, options = vector_reset_arguments(n, seed, options)
         trajectory = options.get("trajectory")
         if trajectory is not None:
             as_trajectory(trajectory)

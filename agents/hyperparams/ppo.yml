@@ -29,3 +29,13 @@ SphereRoll-v1: &sphere
     ortho_init: true
 
 SphereRoll-v0: *sphere
+
+# The 3D robot in MuJoCo, ~1/10 of SphereRoll-v1's steps per second: fewer envs, a shorter run
+# and a smaller learning rate, made to fine-tune a SphereRoll-v1 agent (--init-from).
+SphereRoll3D-v1:
+  <<: *sphere
+  n_envs: 16
+  n_timesteps: 3.0e+6
+  learning_rate: lin_1.5e-4
+  n_steps: 256
+  batch_size: 1024

@@ -283,6 +283,14 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
+        self._begin_step(action)
+        mujoco.mj_step(self.mj_model, self.mj_data, self.substeps)
+        return self._end_step()
+
+    # A step in three parts, so that the vector env can run the middle one, MuJoCo's
+    # integration (which releases the GIL), on several threads at once.
+    def _begin_step(self, action) -> None:
+        """Check ``action`` and set the motors; raises before anything changes."""
         act = check_action(action, self.trajectory is not None)
         ax, ay = float(act[0]), float(act[1])
         if not (math.isfinite(ax) and math.isfinite(ay)):
@@ -294,13 +302,17 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         max_torque = self.params.max_torque
         self._torque[0] = ax * max_torque
         self._torque[1] = ay * max_torque
-        model, data = self.mj_model, self.mj_data
-        qpos0, qvel0 = data.qpos.copy(), data.qvel.copy()
-        bad_before = self._warning_count()
+        data = self.mj_data
+        self._pending = (ax * ax + ay * ay, ref, data.qpos.copy(), data.qvel.copy())
+        self._bad_before = self._warning_count()
         data.ctrl[0] = self._torque[0] + self.disturbance_torque[0]
         data.ctrl[1] = self._torque[1] + self.disturbance_torque[1]
-        mujoco.mj_step(model, data, self.substeps)
-        warned = self._warning_count() - bad_before
+
+    def _end_step(self):
+        """Observe the state MuJoCo reached (or restore the last finite one)."""
+        act_sq, ref, qpos0, qvel0 = self._pending
+        model, data = self.mj_model, self.mj_data
+        warned = self._warning_count() - self._bad_before
         self.mujoco_warnings += warned
         finite = warned == 0 and bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
         if not finite:  # keep the last finite state
@@ -313,7 +325,7 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         if self.render_mode is not None:
             self._trail.append(self.mj_data.qpos[:2].copy())
         self._ref[:] = ref
-        reward = self._observe(ax * ax + ay * ay)
+        reward = self._observe(act_sq)
         terminated = not finite
         truncated = self._steps >= self.max_steps
         return self._observation(), float(reward), terminated, truncated, self._info()

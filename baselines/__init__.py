@@ -4,6 +4,8 @@
 - :class:`FuzzyPD`: the paper's PD-type fuzzy controller in the same loop (Sec. IV.B, Table II);
 - :class:`LQR`: a discrete-time LQR per axis, which also works on the corrected model (v1);
 - :class:`MPC`: linear model predictive control per axis, the torque bound a hard constraint;
+- :class:`PathFollower3D`: a path follower for the full 3D robot (SphereRoll3D-v1), which
+  steers by tilting its axle;
 - :func:`optimal_tracking`: the best open-loop torques for one episode (CasADi and IPOPT), the
   limit no policy can beat.
 
@@ -19,6 +21,7 @@ Example
 """
 
 from .computed_torque import ComputedTorquePD
+from .follower3d import PathFollower3D
 from .fuzzy import FuzzyPD
 from .lqr import LQR
 from .metrics import rollout, step_metrics, summarize, torque_metrics, tracking_metrics
@@ -30,6 +33,7 @@ __all__ = [
     "FuzzyPD",
     "LQR",
     "MPC",
+    "PathFollower3D",
     "optimal_tracking",
     "rollout",
     "step_metrics",

@@ -14,24 +14,27 @@ episode_start)``; ``state=None`` starts an episode.
 
 Three laws, chosen per robot and step:
 
-- moving reference, robot near the path (``capture`` m) and the path within ``align`` of its
-  rolling direction: the heading-frame LQR of SphereRoll-v1 unchanged, which tracks the paper's
-  circle as on the decoupled model;
-- a moving reference otherwise: pure pursuit of a point ``lookahead`` m ahead on the
-  reference's tangent line, its curvature ``kappa`` turned into a tilt ``atan(kappa R)``
-  (at most ``max_tilt``) that the lean motor's LQR axis holds; the drive axis tracks the
-  reference's speed and its along-track error;
-- a fixed target (steps): the same pursuit of the target itself; when the target lies inside
-  the smallest turning circle (radius ``R / tan(max_tilt)``), the robot first rolls straight
-  away from it until it can turn onto it; within ``capture`` m, the LQR.
+- a fixed target (steps): pure pursuit of the target, its curvature ``kappa`` turned into
+  the tilt ``atan(kappa R)`` (at most ``max_tilt``) that the lean motor's LQR axis holds;
+  when the target lies inside the smallest turning circle (radius ``R / tan(max_tilt)``) the
+  robot first rolls straight away from it until it can turn onto it; within ``capture`` m,
+  SphereRoll-v1's LQR on the observation as it is;
+- a moving reference: the drive axis tracks the reference's speed and its along-track error;
+  the lean axis is a linear-quadratic regulator of the car model linearized about straight
+  rolling at speed ``V`` -- the decoupled lean axis (tilt = its rolling angle ``q1``, the
+  pendulum, their rates) plus the heading error ``theta`` and the lateral error ``d`` to the
+  reference's tangent line, ``d theta / dt = -V q1 / R``, ``d d / dt = -V theta + R dq1 / dt``
+  -- discretized at the control period, its gain interpolated in ``V`` over a grid;
+- a moving reference within ``align_error`` m and ``align`` rad of the rolling direction:
+  the heading-frame LQR unchanged, which tracks the paper's circle as on the decoupled model.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._common import BasePolicy, check_real
-from .lqr import LQR
+from ._common import BasePolicy, check_real, decode
+from .lqr import LQR, lqr_gain
 
 __all__ = ["PathFollower3D"]
 
@@ -50,8 +53,9 @@ class PathFollower3D(BasePolicy):
         The robot (default: the paper's).
     max_tilt : float
         Largest commanded axle tilt (rad), in (0, 1.2].
-    lookahead : float
-        Pure pursuit's lookahead on a moving reference's tangent (m), in (0, inf).
+    path_weights : sequence of 6 floats
+        Diagonal of the path regulator's ``Q`` on (tilt, pendulum, tilt rate, pendulum rate,
+        heading error, lateral error) in rad, rad/s and m; its torque weight is the LQR's.
     capture : float
         Distance to the reference (m) within which the LQR takes over, in (0, inf).
 
@@ -70,7 +74,7 @@ class PathFollower3D(BasePolicy):
         control_dt: float,
         params=None,
         max_tilt: float = np.radians(40.0),
-        lookahead: float = 0.2,
+        path_weights=(1.0, 0.0, 1.0, 0.1, 1.0, 250.0),
         capture: float = 0.15,
     ):
         self.control_dt = check_real(control_dt, "control_dt")
@@ -79,7 +83,11 @@ class PathFollower3D(BasePolicy):
         self.params = self.lqr.params
         self.radius = self.params.radius
         self.max_tilt = check_real(max_tilt, "max_tilt", high=1.2)
-        self.lookahead = check_real(lookahead, "lookahead")
+        self.path_weights = np.asarray(path_weights, dtype=np.float64)
+        if self.path_weights.shape != (6,) or not np.all(np.isfinite(self.path_weights)):
+            raise ValueError(f"path_weights must be 6 real numbers >= 0, got {path_weights!r}")
+        if np.any(self.path_weights < 0):
+            raise ValueError(f"path_weights must be 6 real numbers >= 0, got {path_weights!r}")
         self.capture = check_real(capture, "capture")
         self.min_turn_radius = self.radius / np.tan(self.max_tilt)
         # along-track error cap (m) on a moving reference, for a fixed target, and the
@@ -87,8 +95,30 @@ class PathFollower3D(BasePolicy):
         self.path_error_cap, self.target_error_cap, self.away_error = 0.4, 0.1, 0.1
         # rolling away ends when the pursuit circle is this much wider than the tightest turn
         self.enter_away, self.leave_away = 1.1, 1.6
-        self.align = np.radians(45.0)
-        self.align_error = 0.1  # m: the LQR on a moving reference only this close to it
+        self.align, self.align_error = np.radians(10.0), 0.06
+        # the lateral error and heading error the path regulator acts on are clipped to these
+        self.max_lateral, self.max_heading = 0.3, 0.6
+        self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
+        self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
+        self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
+
+    def _path_gain(self, speed: float) -> np.ndarray:
+        """Gain of the lean axis + heading + lateral error model at ``speed`` (m/s)."""
+        import scipy.signal  # the [control] extra, as for the LQR
+
+        a_c, b_c, _ = self.axis_model.linearized()
+        r = self.radius
+        a = np.zeros((6, 6))
+        a[:4, :4] = a_c
+        a[4, 0] = -speed / r  # heading error: the tilt q1 turns the robot at V q1 / R
+        a[5, 4], a[5, 2] = -speed, r  # lateral error: heading error and sideways rolling
+        b = np.zeros((6, 1))
+        b[:4] = b_c
+        a_d, b_d, *_ = scipy.signal.cont2discrete(
+            (a, b, np.eye(6), np.zeros((6, 1))), self.control_dt, method="zoh"
+        )
+        q = np.diag(self.path_weights)
+        return lqr_gain(a_d, b_d, q, np.array([[self.lqr.torque_weight]]))[0]
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         obs = np.asarray(observation)
@@ -100,12 +130,52 @@ class PathFollower3D(BasePolicy):
             raise ValueError(f"state must have shape ({n}, 3) or be None, got {state.shape}")
         if episode_start is not None:
             state[np.broadcast_to(np.asarray(episode_start, dtype=bool), (n,))] = 0.0
-        modified, new_state = self._virtual_observation(batch.astype(np.float64), state)
-        action, _ = super().predict(modified)
+        obs64 = batch.astype(np.float64)
+        modified, new_state, on_path = self._virtual_observation(obs64, state)
+        tau = self.lqr._torque(modified)
+        if on_path.any():
+            tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
+        action = np.minimum(np.maximum(tau / self.axis_model.max_torque, -1.0), 1.0)
+        action = action.astype(np.float32)
         return (action[0] if single else action), new_state
 
-    def _torque(self, obs):
-        return self.lqr._torque(obs)
+    def _torque(self, obs):  # BasePolicy's hook; predict above does the work
+        raise NotImplementedError("PathFollower3D has state: use predict(obs, state, start)")
+
+    def _path_lean(self, o: np.ndarray, tilt: np.ndarray) -> np.ndarray:
+        """Lean torque of the path regulator, in a frame mirrored so that the path runs ahead."""
+        r = self.radius
+        vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
+        speed = np.hypot(vrx, vry)
+        m = np.where(vry >= 0.0, 1.0, -1.0)  # mirrored frame: x', y' -> m x', m y'
+        ux, uy = m * vrx / speed, m * vry / speed
+        ex, ey, ax, ay = m * o[:, 0], m * o[:, 1], m * o[:, 4], m * o[:, 5]
+        heading_error = np.arctan2(-ux, uy)
+        lateral_error = ex * uy - ey * ux
+        curvature = (ux * ay - uy * ax) / np.maximum(speed, 0.05) ** 2  # counterclockwise
+        steady_tilt = np.clip(curvature * r, -self.max_tilt, self.max_tilt)
+        st = decode(o, self.axis_model)
+        lean = np.arctan2(m * st.s[:, 1], st.c[:, 1])  # pendulum from vertical, lean axis
+        lean_rate = m * st.pend_rate[:, 1]
+        tilt_m, tilt_rate = m * tilt, m * st.rate[:, 1]
+        # feed-forward of the reference's sideways acceleration, as the LQR's
+        accel = ax / (self.axis_model.ground_sign[1] * r)
+        lean_d, tau_d = self.angle_per_accel * accel, self.torque_per_accel * accel
+        x = np.stack(
+            [
+                tilt_m - steady_tilt,
+                tilt_m - steady_tilt + lean - lean_d,
+                tilt_rate,
+                tilt_rate + lean_rate,
+                np.clip(heading_error, -self.max_heading, self.max_heading),
+                np.clip(lateral_error, -self.max_lateral, self.max_lateral),
+            ],
+            axis=1,
+        )
+        gain = np.stack(
+            [np.interp(speed, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
+        )
+        return m * (tau_d - np.sum(gain * x, axis=1))
 
     def _virtual_observation(self, o: np.ndarray, state: np.ndarray):
         """The observation the inner LQR acts on, and the next state."""
@@ -134,19 +204,16 @@ class PathFollower3D(BasePolicy):
         vel_err = o[:, 3]
         accel = o[:, 5]
 
-        # moving reference: pursue a point ahead on its tangent line, track its speed
+        # moving reference: the drive axis tracks its speed and along-track error
         along = ex * ux + ey * uy
-        cx = ex - along * ux + self.lookahead * ux
-        cy = ey - along * uy + self.lookahead * uy
         direction = np.where(uy >= 0.0, 1.0, -1.0)
-        kappa = np.where(moving, 2.0 * cx / np.maximum(cx * cx + cy * cy, 1e-6), kappa)
         forward = np.where(
             moving,
             direction * np.clip(along, -self.path_error_cap, self.path_error_cap),
             forward,
         )
         vel_err = np.where(moving, direction * speed_ref - vy, vel_err)
-        accel = np.where(moving, 0.0, accel)
+        accel = np.where(moving, direction * (o[:, 4] * ux + o[:, 5] * uy), accel)
 
         target_tilt = np.clip(-np.arctan(kappa * radius), -self.max_tilt, self.max_tilt)
         aligned = moving & (np.abs(vrx) <= np.abs(vry) * np.tan(self.align))
@@ -162,10 +229,11 @@ class PathFollower3D(BasePolicy):
         out[:, 0] = np.where(keep, ex, radius * (tilt - target_tilt))
         out[:, 2] = np.where(keep, o[:, 2], -vx)
         out[:, 4] = np.where(keep, o[:, 4], 0.0)
-        return out, np.stack([tilt, vx, away.astype(np.float64)], axis=1)
+        on_path = moving & ~keep
+        return out, np.stack([tilt, vx, away.astype(np.float64)], axis=1), on_path
 
     def __repr__(self) -> str:
         return (
             f"PathFollower3D(control_dt={self.control_dt}, max_tilt={self.max_tilt:.3f}, "
-            f"lookahead={self.lookahead}, capture={self.capture})"
+            f"path_weights={self.path_weights.tolist()}, capture={self.capture})"
         )

@@ -192,10 +192,14 @@ def rollout(
     terminated = truncated = False
     nonfinite = bool(info.get("nonfinite", False))
     steps = 0
-    action = None
+    action = state = None
     while not (terminated or truncated) and (max_steps is None or steps < max_steps):
         if steps % hold == 0:
-            action = predict(obs)[0] if predict is not None else policy(obs)
+            if predict is not None:  # SB3's protocol, state passed back (recurrent policies)
+                start = np.array([steps == 0])
+                action, state = predict(obs, state=state, episode_start=start, deterministic=True)
+            else:
+                action = policy(obs)
         obs, reward, terminated, truncated, info = env.step(action)
         steps += 1
         for k in keys:

@@ -38,30 +38,43 @@ def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
         env_id, num_envs=len(seeds), task=task_argument(task), control_dt=control_dt, **env_kwargs
     )
     obs, info = venv.reset(seed=[int(s) for s in seeds])
+    n = len(seeds)
     pos, ref, err, torque = [info["position"]], [info["reference"]], [info["tracking_error"]], []
     nonfinite = np.array(info["nonfinite"], dtype=bool)
-    while True:
-        action, _ = policy.predict(obs)
+    warnings = np.asarray(info.get("mujoco_warnings", np.zeros(n)), dtype=float)
+    length = np.zeros(n, dtype=int)  # steps of each episode (they may end at different steps)
+    done = np.zeros(n, dtype=bool)
+    state, start = None, np.ones(n, dtype=bool)
+    while not done.all():
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(n, dtype=bool)
         obs, _, terminated, truncated, info = venv.step(action)
+        live = ~done
         pos.append(info["position"])
         ref.append(info["reference"])
         err.append(info["tracking_error"])
         torque.append(info["torque"])
-        nonfinite |= np.asarray(info["nonfinite"], dtype=bool)
-        if np.any(terminated | truncated):
-            break
+        nonfinite |= live & np.asarray(info["nonfinite"], dtype=bool)
+        if "mujoco_warnings" in info:
+            warnings = np.where(live, info["mujoco_warnings"], warnings)
+        length += live
+        done |= np.asarray(terminated | truncated, dtype=bool)
     venv.close()
     pos, ref, torque = np.array(pos), np.array(ref), np.array(torque)
-    return [
-        {
-            "position": pos[:, i],
-            "reference": ref[:, i],
-            "torque": torque[:, i],
+    out = []
+    for i in range(n):
+        k = length[i]
+        rec = {
+            "position": pos[: k + 1, i],
+            "reference": ref[: k + 1, i],
+            "torque": torque[:k, i],
             "dt": control_dt,
             "nonfinite": bool(nonfinite[i]),
         }
-        for i in range(len(seeds))
-    ]
+        if "mujoco_warnings" in info:  # the 3D env counts them instead of printing them
+            rec["mujoco_warnings"] = int(warnings[i])
+        out.append(rec)
+    return out
 
 
 def run_single(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:

@@ -12,7 +12,9 @@
   control periods of at least :data:`MPC_MIN_DT` (at 1 ms its 60-step horizon costs about
   0.5 ms per step and covers only 60 ms);
 - ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
-  drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1.
+  drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1;
+- ``Follower3D``: :class:`baselines.PathFollower3D`, on SphereRoll3D-v1 only;
+- ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1 (at 0.1 s), on that env only.
 
 Model-based controllers use the model of the env they run on (:func:`controller_model`) with
 the nominal parameters.
@@ -25,7 +27,7 @@ import math
 from collections.abc import Callable
 
 from agents import available, load_pretrained
-from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD
+from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD, PathFollower3D
 from baselines.lqr import TUNED_WEIGHTS
 
 __all__ = [
@@ -40,8 +42,8 @@ __all__ = [
     "make_policy",
 ]
 
-CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "MPC")
-LEARNED = ("PPO", "SAC")
+CLASSICAL = ("CT-paper", "CT-tuned", "FuzzyPD", "LQR", "LQR-tuned", "MPC", "Follower3D")
+LEARNED = ("PPO", "SAC", "PPO-3D")
 POLICIES = CLASSICAL + LEARNED
 #: Tuned computed-torque gains.
 CT_TUNED = {"kp": 9.0, "kv": 6.0}
@@ -95,9 +97,16 @@ def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None, 
         return LQR(control_dt, model=model, **LQR_TUNED[model])
     if name == "MPC":
         return MPC(control_dt, model=model) if control_dt >= MPC_MIN_DT else None
+    if name == "Follower3D":
+        return PathFollower3D(control_dt) if env_id == "SphereRoll3D-v1" else None
     if name in LEARNED:
-        agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
-        key = (name.lower(), agent_env)
+        if name == "PPO-3D":  # trained on the 3D robot: only there
+            agent_env, key = env_id, ("ppo", env_id)
+            if env_id != "SphereRoll3D-v1":
+                return None
+        else:
+            agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
+            key = (name.lower(), agent_env)
         for algo, e, dt in available(pretrained_dir):
             if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):
                 return load_pretrained(algo, agent_env, control_dt, directory=pretrained_dir)

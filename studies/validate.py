@@ -252,38 +252,53 @@ def turning_radius_study(
     return rows
 
 
-def controller_study(params: SphereParams | None = None):
-    """The classical baselines on their design model and on the 3D robot (closed loop).
+def controller_study(params: SphereParams | None = None, pretrained_dir=None):
+    """The baselines on their design model and on the 3D robot (closed loop).
 
-    Each controller runs on the decoupled env of the model it was designed on, on
-    SphereRoll-v1 and on SphereRoll3D-v0, through ``baselines.rollout``, on two paths that use
-    both axes: a diagonal step to (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m,
-    period 20 s, started at rest on it).
+    Each classical controller runs on the decoupled env of the model it was designed on, on
+    SphereRoll-v1, on SphereRoll3D-v0 (ground frame) and SphereRoll3D-v1 (heading frame),
+    through ``baselines.rollout``, on two paths that use both axes: a diagonal step to
+    (0.2, 0.2) m (10 s) and the paper's circle (radius 1 m, period 20 s, started at rest on it).
+    The 3D path follower and the PPO agent trained on SphereRoll3D-v1 (at its own control
+    period, its action held over the steps of this study's) run on SphereRoll3D-v1 only.
     """
     params = params or SphereParams()
+    everywhere = ("design", "v1", "3d", "3d_v1")
     controllers = [
         (
             "LQR (rolling model)",
             "rolling",
+            everywhere,
             lambda: baselines.LQR(control_dt=CONTROL_DT, params=params),
         ),
         (
             "computed-torque PD (printed model)",
             "paper",
+            everywhere,
             lambda: baselines.ComputedTorquePD(params=params, model="paper"),
         ),
         (
             "fuzzy PD (printed model)",
             "paper",
+            everywhere,
             lambda: baselines.FuzzyPD(params=params, model="paper"),
         ),
+        (
+            "path follower (3D)",
+            None,
+            ("3d_v1",),
+            lambda: baselines.PathFollower3D(control_dt=CONTROL_DT, params=params),
+        ),
     ]
+    agent = _agent_3d(pretrained_dir)
+    if agent is not None:
+        controllers.append(("PPO fine-tuned on SphereRoll3D-v1", None, ("3d_v1",), lambda: agent))
     tasks = [
         ("step to (0.2, 0.2) m, 10 s", Step((0.2, 0.2)), 10.0),
         ("circle r 1 m, T 20 s", PAPER_CIRCLE, 20.0),
     ]
     rows = []
-    for label, model, make in controllers:
+    for label, model, where, make in controllers:
         for task_label, task, seconds in tasks:
             row = {"controller": label, "task": task_label}
             kwargs = {
@@ -292,13 +307,13 @@ def controller_study(params: SphereParams | None = None):
                 "episode_time": seconds,
                 "params": params,
             }
-            envs = {
-                "design": SphereRollEnv(model=model, **kwargs),
-                "v1": SphereRollEnv(model="rolling", **kwargs),
-                "3d": SphereRoll3DEnv(**kwargs),
-            }
-            for name, env in envs.items():
-                rec = baselines.rollout(env, make(), seed=0)
+            for name in everywhere:
+                if name not in where:
+                    row[f"{name}_rms_m"] = row[f"{name}_final_m"] = row[f"{name}_end"] = "-"
+                    continue
+                policy = make()
+                hold = max(1, round(getattr(policy, "control_dt", CONTROL_DT) / CONTROL_DT))
+                rec = baselines.rollout(_study_env(name, model, kwargs), policy, seed=0, hold=hold)
                 metrics = baselines.tracking_metrics(rec["position"], rec["reference"])
                 row[f"{name}_rms_m"] = metrics["rms_error"]
                 row[f"{name}_final_m"] = float(rec["tracking_error"][-1])
@@ -309,6 +324,24 @@ def controller_study(params: SphereParams | None = None):
                 )
             rows.append(row)
     return rows
+
+
+def _study_env(name: str, model: str | None, kwargs: dict):
+    if name == "design":
+        return SphereRollEnv(model=model, **kwargs)
+    if name == "v1":
+        return SphereRollEnv(model="rolling", **kwargs)
+    return SphereRoll3DEnv(frame="heading" if name == "3d_v1" else "ground", **kwargs)
+
+
+def _agent_3d(pretrained_dir=None):
+    """The shipped PPO agent of SphereRoll3D-v1 (at 0.1 s), or None."""
+    import agents  # the agents' extra; this study runs without it
+
+    for algo, env_id, dt in agents.available(pretrained_dir):
+        if (algo, env_id) == ("ppo", "SphereRoll3D-v1"):
+            return agents.load_pretrained(algo, env_id, dt, directory=pretrained_dir)
+    return None
 
 
 def markdown_table(rows: list[dict], columns: dict[str, str]) -> str:
@@ -346,10 +379,13 @@ CONTROLLER_COLUMNS = {
     "task": "task",
     "design_rms_m": "RMS error, design model (m)",
     "v1_rms_m": "RMS error, v1 (m)",
-    "3d_rms_m": "RMS error, 3D (m)",
+    "3d_rms_m": "RMS error, 3D-v0 (m)",
+    "3d_v1_rms_m": "RMS error, 3D-v1 (m)",
     "design_final_m": "final error, design model (m)",
-    "3d_final_m": "final error, 3D (m)",
-    "3d_end": "3D run",
+    "3d_final_m": "final error, 3D-v0 (m)",
+    "3d_v1_final_m": "final error, 3D-v1 (m)",
+    "3d_end": "3D-v0 run",
+    "3d_v1_end": "3D-v1 run",
 }
 TURNING_COLUMNS = {
     "rate_rad_s": "rate (rad/s)",

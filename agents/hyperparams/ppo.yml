@@ -30,12 +30,20 @@ SphereRoll-v1: &sphere
 
 SphereRoll-v0: *sphere
 
-# The 3D robot in MuJoCo, ~1/10 of SphereRoll-v1's steps per second: fewer envs, a shorter run
-# and a smaller learning rate, made to fine-tune a SphereRoll-v1 agent (--init-from).
+# The 3D robot in MuJoCo, ~1/15 of SphereRoll-v1's steps per second: fewer envs, a shorter run
+# and small, careful updates, made to fine-tune a SphereRoll-v1 agent (--init-from): with
+# lin_1.5e-4 and the v1 exploration noise the fine-tuned agent collapsed after 1 M steps.
 SphereRoll3D-v1:
   <<: *sphere
   n_envs: 16
-  n_timesteps: 3.0e+6
-  learning_rate: lin_1.5e-4
+  n_timesteps: 2.0e+6
+  learning_rate: lin_5.0e-5
   n_steps: 256
   batch_size: 1024
+  n_epochs: 5
+  clip_range: 0.1
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [128, 128]}
+    activation_fn: tanh
+    log_std_init: -2.5
+    ortho_init: true

@@ -16,7 +16,9 @@ from .benchmark import Config
 from .episodes import has_vector
 from .policies import POLICIES, make_policy
 
-POLICY_COLORS = dict(zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C7", "C4", "C5"), strict=True))
+POLICY_COLORS = dict(
+    zip(POLICIES, ("C0", "C1", "C2", "C3", "C6", "C7", "C9", "C4", "C5", "m"), strict=True)
+)
 
 
 def _color(name: str) -> str:

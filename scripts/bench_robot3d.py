@@ -12,11 +12,20 @@ times, in alternating rounds on the same compiled model (robot rolling and turni
 
 and prints control steps per second (simulated-time equivalent) of each and the ratios
 env / raw (median over rounds), as a Markdown table.
+
+    python scripts/bench_robot3d.py --vector [--num-envs 16] [--control-dt 0.1]
+        [--physics-dt 0.005]
+
+times the vector env instead: ``gym.make_vec("SphereRoll3D-v1", num_envs=N)`` (MuJoCo's
+integration on the CPU's cores) against the same N single envs stepped one after the other in
+the same process, alternating rounds, random actions in [-0.2, 0.2], and prints env-steps per
+second of both and their ratio (median over rounds; aim: >= 1.7 on 2 cores).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 import warnings
@@ -59,14 +68,64 @@ def raw_rate(model, data, start_state, substeps: int, seconds: float, nstep: boo
     return steps / (time.perf_counter() - start)
 
 
+def vector_rates(args) -> None:
+    """Vector env against its sub-envs stepped one by one, alternating rounds."""
+    kwargs = {
+        "task": "circle",
+        "control_dt": args.control_dt,
+        "physics_dt": args.physics_dt,
+        "episode_time": 1e4,  # no resets inside a round
+    }
+    n = args.num_envs
+    venv = gym.make_vec("SphereRoll3D-v1", num_envs=n, **kwargs)
+    singles = [gym.make("SphereRoll3D-v1", **kwargs) for _ in range(n)]
+    venv.reset(seed=0)
+    for i, env in enumerate(singles):
+        env.reset(seed=i)  # the same robots as the vector env's sub-envs
+    rng = np.random.default_rng(0)
+    vec_rates, single_rates = [], []
+    for _ in range(args.rounds):
+        actions = rng.uniform(-0.2, 0.2, (n, 2)).astype(np.float32)
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < args.seconds:
+            venv.step(actions)
+            steps += n
+        vec_rates.append(steps / (time.perf_counter() - start))
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < args.seconds:
+            for i, env in enumerate(singles):
+                env.step(actions[i])
+            steps += n
+        single_rates.append(steps / (time.perf_counter() - start))
+    ratio = statistics.median(v / s for v, s in zip(vec_rates, single_rates, strict=True))
+    substeps = round(args.control_dt / args.physics_dt)
+    print(
+        f"MuJoCo {mujoco.__version__}, SphereRoll3D-v1, {n} envs, control_dt {args.control_dt} s, "
+        f"physics_dt {args.physics_dt} s ({substeps} MuJoCo steps per env step), "
+        f"{venv.unwrapped.threads} threads, {os.cpu_count()} CPUs, median of {args.rounds} rounds\n"
+    )
+    print("| what | env-steps/s |")
+    print("|---|---|")
+    print(f"| {n} single envs, one after the other | {statistics.median(single_rates):,.0f} |")
+    print(f"| vector env, {n} sub-envs | {statistics.median(vec_rates):,.0f} |")
+    print(f"\nratio vector / single: {ratio:.2f} (aim: >= 1.7 on 2 cores)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         formatter_class=HelpFormatter, description=__doc__.split("\n")[0]
     )
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
     parser.add_argument("--rounds", type=int, default=11, help="alternating rounds")
+    parser.add_argument("--vector", action="store_true", help="time the vector env")
+    parser.add_argument("--num-envs", type=int, default=16, help="with --vector")
+    parser.add_argument("--control-dt", type=float, default=0.1, help="with --vector, s")
+    parser.add_argument("--physics-dt", type=float, default=0.005, help="with --vector, s")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
+    if args.vector:
+        vector_rates(args)
+        return
     env = gym.make("SphereRoll3D-v0", control_dt=CONTROL_DT, task="circle", episode_time=30.0)
     env.reset(seed=0)
     action = np.array([0.12, 0.02], dtype=np.float32)

@@ -479,6 +479,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     start = time.time()
     rows, summary, traces = run(cfg, progress=not ns.no_progress)
+    if not rows:
+        parser.error(
+            f"policies {list(cfg.policies)} have no version for envs {list(cfg.envs)} at control "
+            f"periods {list(cfg.control_dts)} s (e.g. the shipped agents exist at 0.1 and 0.15 s)"
+        )
     seed_study = run_seed_study(cfg)
     wall = time.time() - start
     print_tables(summary, cfg.policies)

@@ -1,0 +1,217 @@
+"""Policies on the full 3D robot against the path-following targets (SphereRoll3D-v1).
+
+For each policy (the 3D path follower, the heading-frame LQR, the PPO agent of
+SphereRoll3D-v1 where one is shipped for the control period), each control period and each
+robot (the paper's and four others), it runs the random benchmark tasks (steps of 0.1-0.5 m in
+any direction, lines in any direction, circles either way round; seeds 0-9) and the paper's
+circle on SphereRoll3D-v1, and checks every episode against the targets:
+
+- a step ends within 5 cm of its target; a path is tracked to 5 cm RMS after its first 3 s;
+- the axle never tilts past 60 deg, the slip speed stays under 1e-3 m/s and MuJoCo stays
+  stable (no instability warning);
+- the paper circle is tracked to 2 cm RMS.
+
+It writes ``targets.md`` (episodes meeting all targets per task, and the medians), ``runs.csv``
+(one row per episode, with the start direction of the reference relative to the rolling
+direction) into ``--out`` (default ``runs/follower3d``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import sphere_env  # noqa: F401  (registers the ids)
+from baselines import LQR, PathFollower3D
+from sphere_env.cli import HelpFormatter
+from sphere_env.trajectories import PAPER_CIRCLE
+
+from . import reports
+
+ENV_ID = "SphereRoll3D-v1"
+TASKS = ("step", "line", "circle", "paper_circle")
+#: Robots besides the paper's: (name, SphereParams fields).
+ROBOTS = {
+    "paper's robot": {},
+    "masses +20 %": {"sphere_mass": 3.6, "pendulum_mass": 2.4},
+    "masses -20 %": {"sphere_mass": 2.4, "pendulum_mass": 1.6},
+    "radius 0.25 m": {"radius": 0.25},
+    "pendulum 0.1 m": {"pendulum_length": 0.1},
+}
+MAX_STEP_ERROR, MAX_PATH_RMS, MAX_PAPER_RMS = 0.05, 0.05, 0.02
+MAX_TILT_DEG, MAX_SLIP, SETTLE_TIME = 60.0, 1e-3, 3.0
+
+
+def make_policy(name: str, control_dt: float, params: dict, pretrained_dir=None):
+    if name == "Follower3D":
+        return PathFollower3D(control_dt, params=params)
+    if name == "LQR":
+        return LQR(control_dt, params=params)
+    if name == "PPO-3D":
+        import agents
+
+        for algo, env_id, dt in agents.available(pretrained_dir):
+            if (algo, env_id) == ("ppo", ENV_ID) and math.isclose(dt, control_dt):
+                return agents.load_pretrained(algo, env_id, dt, directory=pretrained_dir)
+        return None
+    raise ValueError(f"policy must be Follower3D, LQR or PPO-3D, got {name!r}")
+
+
+def run_batch(policy, task: str, control_dt: float, seeds, params: dict) -> list[dict]:
+    """One episode per seed in the vector env; the per-episode figures the targets need."""
+    venv = gym.make_vec(
+        ENV_ID,
+        num_envs=len(seeds),
+        task=PAPER_CIRCLE if task == "paper_circle" else task,
+        control_dt=control_dt,
+        params=params,
+    )
+    obs, info = venv.reset(seed=list(seeds))
+    n = len(seeds)
+    starts = [_start_direction(env) for env in venv.unwrapped.envs]
+    errors, tilt, slip = [info["tracking_error"]], np.zeros(n), np.zeros(n)
+    warnings, done = np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
+    ended = np.zeros(n, dtype=bool)
+    state, start = None, np.ones(n, dtype=bool)
+    while not done.all():
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start[:] = False
+        obs, _, terminated, truncated, info = venv.step(action)
+        live = ~done
+        errors.append(np.where(live, info["tracking_error"], np.nan))
+        tilt = np.where(live, np.maximum(tilt, np.abs(info["axle_tilt"])), tilt)
+        slip = np.where(live, np.maximum(slip, info["slip_speed"]), slip)
+        warnings = np.where(live, info["mujoco_warnings"], warnings)
+        ended |= live & terminated
+        done |= terminated | truncated
+    venv.close()
+    errors = np.array(errors)
+    time_s = np.arange(len(errors)) * control_dt
+    rows = []
+    for i, seed in enumerate(seeds):
+        err = errors[:, i][~np.isnan(errors[:, i])]
+        late = err[time_s[: len(err)] >= SETTLE_TIME]
+        row = {
+            "seed": int(seed),
+            "start_direction_deg": starts[i],
+            "final_error_m": float(err[-1]),
+            "rms_m": float(np.sqrt(np.mean(err**2))),
+            "rms_after_3s_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.nan,
+            "max_tilt_deg": float(np.degrees(tilt[i])),
+            "max_slip_m_s": float(slip[i]),
+            "mujoco_warnings": int(warnings[i]),
+            "ended_early": bool(ended[i]),
+        }
+        row["meets_targets"] = meets_targets(row, task)
+        rows.append(row)
+    return rows
+
+
+def _start_direction(env) -> float:
+    """Angle (deg) of the reference's first motion (or of the target) from the rolling
+    direction the robot starts in (ground +y), positive toward +x."""
+    position, velocity, _ = env.trajectory(0.0)
+    start = getattr(env.trajectory, "initial_position", position)
+    direction = velocity if np.hypot(*velocity) > 1e-9 else position - start
+    return float(np.degrees(np.arctan2(direction[0], direction[1])))
+
+
+def meets_targets(row: dict, task: str) -> bool:
+    if task == "step":
+        tracked = row["final_error_m"] < MAX_STEP_ERROR
+    elif task == "paper_circle":
+        tracked = row["rms_m"] <= MAX_PAPER_RMS
+    else:
+        tracked = row["rms_after_3s_m"] < MAX_PATH_RMS
+    return bool(
+        tracked
+        and row["max_tilt_deg"] < MAX_TILT_DEG
+        and row["max_slip_m_s"] < MAX_SLIP
+        and row["mujoco_warnings"] == 0
+        and not row["ended_early"]
+    )
+
+
+def run(policies, control_dts, robots, seeds, pretrained_dir=None) -> list[dict]:
+    rows = []
+    for name in policies:
+        for dt in control_dts:
+            for robot in robots:
+                params = ROBOTS[robot]
+                policy = make_policy(name, dt, params, pretrained_dir)
+                if policy is None:
+                    continue
+                for task in TASKS:
+                    batch = run_batch(
+                        policy, task, dt, [0] if task == "paper_circle" else seeds, params
+                    )
+                    for row in batch:
+                        rows.append(
+                            {"policy": name, "control_dt": dt, "robot": robot, "task": task, **row}
+                        )
+    return rows
+
+
+def summary_table(rows: list[dict]) -> str:
+    """Episodes meeting every target, per policy, control period, robot and task."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["policy"], row["control_dt"], row["robot"]), []).append(row)
+    lines = [
+        "| policy | control_dt (s) | robot | steps | lines | circles | paper circle (mm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (policy, dt, robot), group in groups.items():
+        cells = []
+        for task in ("step", "line", "circle"):
+            part = [r for r in group if r["task"] == task]
+            ok = sum(r["meets_targets"] for r in part)
+            key = "final_error_m" if task == "step" else "rms_after_3s_m"
+            median = np.median([r[key] for r in part]) * 1e3
+            cells.append(f"{ok}/{len(part)} (median {median:.0f} mm)")
+        paper = next(r for r in group if r["task"] == "paper_circle")
+        mark = "" if paper["meets_targets"] else " *"
+        cells.append(f"{paper['rms_m'] * 1e3:.1f}{mark}")
+        lines.append(f"| {policy} | {dt:g} | {robot} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m studies.follower3d",
+        formatter_class=HelpFormatter,
+        description=__doc__.split("\n\n")[0],
+    )
+    parser.add_argument("--out", default="runs/follower3d", help="output directory")
+    parser.add_argument(
+        "--policies", nargs="+", default=["Follower3D", "LQR", "PPO-3D"], help="policies"
+    )
+    parser.add_argument("--control-dts", nargs="+", type=float, default=[0.01, 0.1, 0.15])
+    parser.add_argument("--robots", nargs="+", default=list(ROBOTS), help=f"of {list(ROBOTS)}")
+    parser.add_argument("--seeds", nargs="+", type=int, default=list(range(10)))
+    parser.add_argument("--pretrained-dir", default=None, help="directory of agents")
+    ns = parser.parse_args(argv)
+    for robot in ns.robots:
+        if robot not in ROBOTS:
+            parser.error(f"robots must be drawn from {list(ROBOTS)}, got {robot!r}")
+    rows = run(ns.policies, ns.control_dts, ns.robots, ns.seeds, ns.pretrained_dir)
+    out = Path(ns.out)
+    out.mkdir(parents=True, exist_ok=True)
+    reports.write_csv(out / "runs.csv", rows)
+    table = summary_table(rows)
+    (out / "targets.md").write_text(
+        "# Policies on SphereRoll3D-v1 against the path-following targets\n\n"
+        "Episodes meeting every target (step within 5 cm at the end / path within 5 cm RMS "
+        "after 3 s, axle tilt < 60 deg, slip < 1e-3 m/s, MuJoCo stable), seeds 0-9; paper "
+        "circle RMS (* = a target missed).\n\n" + table + "\n"
+    )
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -20,6 +20,14 @@ times the vector env instead: ``gym.make_vec("SphereRoll3D-v1", num_envs=N)`` (M
 integration on the CPU's cores) against the same N single envs stepped one after the other in
 the same process, alternating rounds, random actions in [-0.2, 0.2], and prints env-steps per
 second of both and their ratio (median over rounds; aim: >= 1.7 on 2 cores).
+
+    python scripts/bench_robot3d.py --accuracy
+
+measures what a longer MuJoCo step costs in accuracy, against RK4 at 1 ms: the LQR's torques
+on the paper circle (0.1 s control period, recorded at 1 ms) replayed open loop at each
+``physics_dt``, the largest position difference over the 20 s; and the path follower's ten
+random steps at each ``physics_dt`` (largest difference of the final positions, MuJoCo
+warnings), with the env-steps per second of one env.
 """
 
 from __future__ import annotations
@@ -111,6 +119,61 @@ def vector_rates(args) -> None:
     print(f"\nratio vector / single: {ratio:.2f} (aim: >= 1.7 on 2 cores)")
 
 
+def accuracy(physics_dts=(0.001, 0.002, 0.0025, 0.005, 0.01)) -> None:
+    """Open-loop replay and closed-loop steps at several physics_dt against 1 ms."""
+    from baselines import LQR, PathFollower3D
+    from sphere_env.trajectories import PAPER_CIRCLE
+
+    def replay(physics_dt, actions=None):
+        env = gym.make("SphereRoll3D-v1", task=PAPER_CIRCLE, control_dt=0.1, physics_dt=physics_dt)
+        policy, taken = LQR(0.1), []
+        obs, info = env.reset(seed=0)
+        path = [info["position"]]
+        start = time.perf_counter()
+        for k in range(env.unwrapped.max_steps):
+            action = policy.predict(obs)[0] if actions is None else actions[k]
+            taken.append(action)
+            obs, *_, info = env.step(action)
+            path.append(info["position"])
+        rate = len(taken) / (time.perf_counter() - start)
+        return np.array(path), np.array(taken), rate
+
+    def steps(physics_dt):
+        finals = []
+        for seed in range(10):
+            env = gym.make("SphereRoll3D-v1", task="step", control_dt=0.1, physics_dt=physics_dt)
+            policy = PathFollower3D(0.1)
+            obs, info = env.reset(seed=seed)
+            state, start = None, np.array([True])
+            for _ in range(env.unwrapped.max_steps):
+                action, state = policy.predict(obs, state, start)
+                start[:] = False
+                obs, *_, info = env.step(action)
+            finals.append((info["position"], info["mujoco_warnings"]))
+        return finals
+
+    reference, actions, _ = replay(0.001)
+    reference_steps = steps(0.001)
+    print(
+        "| physics_dt (ms) | MuJoCo steps per 0.1 s | paper circle replay: max position "
+        "difference (mm) | follower steps: max final difference (mm) | MuJoCo warnings | "
+        "env-steps/s |"
+    )
+    print("|---|---|---|---|---|---|")
+    for physics_dt in physics_dts:
+        path, _, rate = replay(physics_dt, actions)
+        finals = steps(physics_dt)
+        diff = max(
+            np.linalg.norm(a[0] - b[0]) for a, b in zip(finals, reference_steps, strict=True)
+        )
+        warned = sum(w for _, w in finals)
+        print(
+            f"| {physics_dt * 1e3:g} | {round(0.1 / physics_dt)} | "
+            f"{np.abs(path - reference).max() * 1e3:.2g} | {diff * 1e3:.2g} | {warned} | "
+            f"{rate:,.0f} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         formatter_class=HelpFormatter, description=__doc__.split("\n")[0]
@@ -118,6 +181,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
     parser.add_argument("--rounds", type=int, default=11, help="alternating rounds")
     parser.add_argument("--vector", action="store_true", help="time the vector env")
+    parser.add_argument("--accuracy", action="store_true", help="physics_dt against 1 ms")
     parser.add_argument("--num-envs", type=int, default=16, help="with --vector")
     parser.add_argument("--control-dt", type=float, default=0.1, help="with --vector, s")
     parser.add_argument("--physics-dt", type=float, default=0.005, help="with --vector, s")
@@ -125,6 +189,9 @@ def main() -> None:
     warnings.simplefilter("ignore")
     if args.vector:
         vector_rates(args)
+        return
+    if args.accuracy:
+        accuracy()
         return
     env = gym.make("SphereRoll3D-v0", control_dt=CONTROL_DT, task="circle", episode_time=30.0)
     env.reset(seed=0)

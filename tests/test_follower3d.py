@@ -98,3 +98,26 @@ def test_state_protocol_and_bad_input():
         policy.predict(obs, np.zeros((2, 3)))
     with pytest.raises(ValueError, match="max_tilt"):
         PathFollower3D(0.1, max_tilt=2.0)
+
+
+def test_target_study_matches_single_env_rollouts():
+    """studies.follower3d's batched figures equal baselines.rollout on single envs."""
+    from baselines import rollout
+    from studies import follower3d
+
+    rows = follower3d.run_batch(PathFollower3D(0.1), "step", 0.1, [0, 4], {})
+    for row in rows:
+        env = gym.make("SphereRoll3D-v1", task="step", control_dt=0.1)
+        rec = rollout(env, PathFollower3D(0.1), seed=row["seed"])
+        assert row["final_error_m"] == pytest.approx(rec["tracking_error"][-1], abs=1e-12)
+        assert row["meets_targets"] == (
+            rec["tracking_error"][-1] < 0.05 and row["max_tilt_deg"] < 60
+        )
+    table = follower3d.summary_table(
+        [{**r, "policy": "F", "control_dt": 0.1, "robot": "r", "task": "step"} for r in rows]
+        + [
+            {**rows[0], "policy": "F", "control_dt": 0.1, "robot": "r", "task": t}
+            for t in ("line", "circle", "paper_circle")
+        ]
+    )
+    assert "| F | 0.1 | r | 2/2" in table

@@ -1,8 +1,9 @@
 """Policies on the full 3D robot against the path-following targets (SphereRoll3D-v1).
 
-For each policy (the 3D path follower, the heading-frame LQR, the PPO agent of
-SphereRoll3D-v1 where one is shipped for the control period), each control period and each
-robot (the paper's and four others), it runs the random benchmark tasks (steps of 0.1-0.5 m in
+For each policy (the 3D path follower, the heading-frame LQR, the shipped PPO agent of
+SphereRoll-v1 as it is and the one fine-tuned on SphereRoll3D-v1, where one is shipped for the
+control period), each control period and each robot (the paper's and four others; the agents
+only on the paper's), it runs the random benchmark tasks (steps of 0.1-0.5 m in
 any direction, lines in any direction, circles either way round; seeds 0-9) and the paper's
 circle on SphereRoll3D-v1, and checks every episode against the targets:
 
@@ -33,6 +34,9 @@ from sphere_env.trajectories import PAPER_CIRCLE
 from . import reports
 
 ENV_ID = "SphereRoll3D-v1"
+#: Follower3D, the heading-frame LQR, the PPO agent of SphereRoll-v1 as it is, the PPO agent
+#: fine-tuned on SphereRoll3D-v1.
+POLICIES = ("Follower3D", "LQR", "PPO", "PPO-3D")
 TASKS = ("step", "line", "circle", "paper_circle")
 #: Robots besides the paper's: (name, SphereParams fields).
 ROBOTS = {
@@ -51,14 +55,17 @@ def make_policy(name: str, control_dt: float, params: dict, pretrained_dir=None)
         return PathFollower3D(control_dt, params=params)
     if name == "LQR":
         return LQR(control_dt, params=params)
-    if name == "PPO-3D":
+    if name in ("PPO-3D", "PPO"):
         import agents
 
+        if params:  # the agents know only the paper's robot
+            return None
+        agent_env = ENV_ID if name == "PPO-3D" else "SphereRoll-v1"
         for algo, env_id, dt in agents.available(pretrained_dir):
-            if (algo, env_id) == ("ppo", ENV_ID) and math.isclose(dt, control_dt):
+            if (algo, env_id) == ("ppo", agent_env) and math.isclose(dt, control_dt):
                 return agents.load_pretrained(algo, env_id, dt, directory=pretrained_dir)
         return None
-    raise ValueError(f"policy must be Follower3D, LQR or PPO-3D, got {name!r}")
+    raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
 
 
 def run_batch(policy, task: str, control_dt: float, seeds, params: dict) -> list[dict]:
@@ -188,13 +195,16 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--out", default="runs/follower3d", help="output directory")
     parser.add_argument(
-        "--policies", nargs="+", default=["Follower3D", "LQR", "PPO-3D"], help="policies"
+        "--policies", nargs="+", default=list(POLICIES), help=f"of {list(POLICIES)}"
     )
     parser.add_argument("--control-dts", nargs="+", type=float, default=[0.01, 0.1, 0.15])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS), help=f"of {list(ROBOTS)}")
     parser.add_argument("--seeds", nargs="+", type=int, default=list(range(10)))
     parser.add_argument("--pretrained-dir", default=None, help="directory of agents")
     ns = parser.parse_args(argv)
+    for policy in ns.policies:
+        if policy not in POLICIES:
+            parser.error(f"policies must be drawn from {list(POLICIES)}, got {policy!r}")
     for robot in ns.robots:
         if robot not in ROBOTS:
             parser.error(f"robots must be drawn from {list(ROBOTS)}, got {robot!r}")

@@ -94,7 +94,8 @@ def test_shipped_agents_load_small_and_documented(key):
     training = meta["training"]
     for field in ("command", "seed", "timesteps", "wall_time_s"):
         assert training[field] is not None, field
-    assert training["wall_time_s"] <= 30 * 60
+    # at most 30 min of training, 60 min on the 3D robot (MuJoCo, ~15x slower steps)
+    assert training["wall_time_s"] <= (60 if env_id.startswith("SphereRoll3D") else 30) * 60
     env = gym.make(env_id, task="circle", control_dt=dt)
     obs, _ = env.reset(seed=0)
     for _ in range(5):

@@ -107,7 +107,8 @@ def run_batch(policy, task: str, control_dt: float, seeds, params: dict) -> list
             "start_direction_deg": starts[i],
             "final_error_m": float(err[-1]),
             "rms_m": float(np.sqrt(np.mean(err**2))),
-            "rms_after_3s_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.nan,
+            # an episode that ended before 3 s (MuJoCo unstable) never settled
+            "rms_after_3s_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.inf,
             "max_tilt_deg": float(np.degrees(tilt[i])),
             "max_slip_m_s": float(slip[i]),
             "mujoco_warnings": int(warnings[i]),

@@ -100,3 +100,16 @@ def test_training_physics_dt_against_rk4_at_1_ms():
     coarse, _ = run(0.005, actions)
     assert np.abs(coarse - reference).max() < 1e-4
     assert np.abs(reference[-1]).max() > 0.5  # it did go round the circle
+
+
+def test_state_beyond_physical_bounds_ends_the_episode():
+    """As in the decoupled envs, a centre beyond 1e3 m ends the episode, the state kept."""
+    env = gym.make("SphereRoll3D-v1", task="step", control_dt=0.05)
+    far = np.zeros(8)
+    far[0] = far[1] = 1.0e3 / 0.2 * 1.01  # theta: y = R theta just past 1e3 m
+    obs, info = env.reset(seed=0, options={"initial_state": far})
+    qpos = info["qpos"].copy()
+    obs, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated and info["nonfinite"]
+    np.testing.assert_array_equal(info["qpos"], qpos)
+    assert np.all(np.isfinite(obs)) and np.isfinite(reward)

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from .. import checks
 from ..config import ConfiguredEnv, EnvConfig, check_render_mode
-from ..dynamics import model_constants
+from ..dynamics import MAX_POSITION, MAX_RATE, model_constants
 from ..episode import check_action, noisy_observation, reset_episode
 from ..rendering import RendererOwner
 from ..task import OBS_DIM, OBS_HIGH
@@ -148,8 +148,10 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     ## Episode End
 
     Truncated after ``episode_time`` s, as in v1. Terminated only if MuJoCo's integration
-    stops being finite (or MuJoCo flags a bad acceleration): the state is then kept at its last
-    finite value and ``info["nonfinite"]`` is True. No NaN or inf reaches the caller.
+    stops being finite (or MuJoCo flags a bad acceleration), or the state leaves the decoupled
+    envs' physical bounds (the centre beyond 1e3 m, a velocity above 1e4 in SI units): the
+    state is then kept at its last finite value and ``info["nonfinite"]`` is True. No NaN or
+    inf reaches the caller.
 
     ``info`` holds v1's keys: ``time``, ``q`` and ``qd`` (the decoupled coordinates the 3D
     state corresponds to: ``theta = y / R``, ``phi = -x / R``, ``alpha = theta + a_x``,
@@ -314,7 +316,13 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         model, data = self.mj_model, self.mj_data
         warned = self._warning_count() - self._bad_before
         self.mujoco_warnings += warned
-        finite = warned == 0 and bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+        # a state beyond the physical bounds (as in the decoupled envs) counts as non-finite
+        finite = (
+            warned == 0
+            and bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+            and bool(np.abs(data.qpos[:2]).max() <= MAX_POSITION)
+            and bool(np.abs(data.qvel).max() <= MAX_RATE)
+        )
         if not finite:  # keep the last finite state
             mujoco.mj_resetData(model, data)
             data.qpos[:] = qpos0

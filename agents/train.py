@@ -315,7 +315,8 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
 
 def init_from_agent(model, env: VecEnv, path: str) -> None:
     """Copy a shipped PPO agent's actor into ``model`` and its observation statistics into
-    ``env``'s VecNormalize, for fine-tuning (the critic and the action noise start afresh).
+    ``env``'s VecNormalize, frozen, for fine-tuning (the critic and the action noise start
+    afresh): before the first update the model acts exactly as the agent.
     """
     from .pretrained import load_policy
 
@@ -342,7 +343,9 @@ def init_from_agent(model, env: VecEnv, path: str) -> None:
     if isinstance(env, VecNormalize) and norm is not None:
         env.obs_rms.mean = np.asarray(norm["mean"], dtype=np.float64)
         env.obs_rms.var = np.asarray(norm["var"], dtype=np.float64)
-        env.obs_rms.count = 1e6  # the agent's statistics, moved slowly by the new env's data
+        # Frozen: running statistics would drift with the new env's observations and change
+        # what the copied actor sees (so rewards are not normalized either).
+        env.training = False
 
 
 class CriticWarmup(BaseCallback):

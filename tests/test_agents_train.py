@@ -233,3 +233,38 @@ def test_timesteps_round_up_to_whole_batches_and_say_so(capsys):
     assert tr.whole_batches(8192, 64, "ppo", {"n_steps": 128}) == 8192
     assert capsys.readouterr().err == ""
     assert tr.whole_batches(1000, 6, "sac", {"n_steps": 5}) == 1002  # SAC's n_steps: returns
+
+
+def test_init_from_a_shipped_agent_starts_as_that_agent(tmp_path):
+    """--init-from copies the actor and frozen observation statistics: during the critic's
+    warm-up the model acts exactly as the shipped agent; afterwards the actor trains."""
+    import gymnasium as gym
+
+    import sphere_env  # noqa: F401
+    from agents import load_pretrained
+    from agents.pretrained import PRETRAINED_DIR, policy_from_sb3
+
+    source = PRETRAINED_DIR / "ppo_SphereRoll-v1_dt0.1.pt"
+    agent = load_pretrained("ppo", "SphereRoll-v1", 0.1)
+    arch = ["policy_kwargs.net_arch={pi: [64, 64], vf: [16]}", "n_steps=32", "batch_size=48"]
+    common = dict(control_dt=0.1, hyperparams=arch, eval_freq=0, checkpoint_freq=0)
+    args = _args(tmp_path, "ppo", init_from=str(source), critic_warmup=10_000, **common)
+    tr.train(args)
+    model = PPO.load(str(tmp_path / "run" / "final_model.zip"), device="cpu")
+    import pickle
+
+    with open(tmp_path / "run" / "final_vecnormalize.pkl", "rb") as fh:
+        vecnorm = pickle.load(fh)
+    copied = policy_from_sb3(model, vecnorm, env_id="SphereRoll-v1", control_dt=0.1)
+    env = gym.make("SphereRoll-v1", task="circle", control_dt=0.1)
+    obs = np.array([env.reset(seed=s)[0] for s in range(5)])
+    np.testing.assert_allclose(copied.predict(obs)[0], agent.predict(obs)[0], atol=1e-6)
+    # without a warm-up the same run moves the actor
+    args = _args(tmp_path, "ppo", name="moved", init_from=str(source), **common)
+    tr.train(args)
+    moved = PPO.load(str(tmp_path / "moved" / "final_model.zip"), device="cpu")
+    with open(tmp_path / "moved" / "final_vecnormalize.pkl", "rb") as fh:
+        moved = policy_from_sb3(moved, pickle.load(fh), env_id="SphereRoll-v1", control_dt=0.1)
+    assert np.abs(moved.predict(obs)[0] - agent.predict(obs)[0]).max() > 1e-4
+    with pytest.raises(ValueError, match="init_from"):
+        tr.check_args(_args(tmp_path, "sac", name="x", init_from=str(source)))

@@ -121,17 +121,16 @@ class SphereRoll3DVectorEnv(VectorEnv):
             self.envs[i]._begin_step(actions[i])
 
         def integrate(chunk: list[int]) -> None:
-            # MuJoCo releases the GIL in mj_step: one thread's Python (observing a sub-env)
-            # runs while the other thread integrates
             for i in chunk:
                 if not resetting[i]:
                     env = self.envs[i]
                     mujoco.mj_step(env.mj_model, env.mj_data, env.substeps)
-                    obs, reward, term, trunc, self._infos[i] = env._end_step()
-                    self._obs[i], self._rewards[i] = obs, reward
-                    self._terminated[i], self._truncated[i] = term, trunc
 
-        self._map(integrate)
+        self._map(integrate)  # MuJoCo releases the GIL: the chunks integrate in parallel
+        for i in stepping:
+            obs, reward, term, trunc, self._infos[i] = self.envs[i]._end_step()
+            self._obs[i], self._rewards[i] = obs, reward
+            self._terminated[i], self._truncated[i] = term, trunc
         for i in np.flatnonzero(resetting):
             self._obs[i], self._infos[i] = self.envs[i].reset()
             self._rewards[i] = 0.0

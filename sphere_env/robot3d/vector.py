@@ -17,6 +17,10 @@ from .env import SphereRoll3DEnv
 
 __all__ = ["SphereRoll3DVectorEnv"]
 
+#: With fewer MuJoCo steps per env step, the default is one thread (at control_dt 1 ms two
+#: threads measured 2.5x slower than one: the Python between the steps dominates).
+MIN_SUBSTEPS_FOR_THREADS = 10
+
 
 class SphereRoll3DVectorEnv(VectorEnv):
     """``num_envs`` SphereRoll3D robots, each with its own ``MjData``, stepped on threads.
@@ -39,7 +43,8 @@ class SphereRoll3DVectorEnv(VectorEnv):
     num_envs : int
         Number of robots.
     threads : int, optional
-        Worker threads (default: the CPU count, at most ``num_envs``); 1 steps in the caller's
+        Worker threads (default: the CPU count, at most ``num_envs``, when an env step is at
+        least :data:`MIN_SUBSTEPS_FOR_THREADS` MuJoCo steps, else 1); 1 steps in the caller's
         thread.
     **kwargs
         The arguments of :class:`~sphere_env.robot3d.SphereRoll3DEnv` (``render_mode`` must
@@ -52,10 +57,14 @@ class SphereRoll3DVectorEnv(VectorEnv):
         n = checks.integer(num_envs, "num_envs")
         if kwargs.get("render_mode") is not None:
             raise ValueError("render_mode must be None for the vector env; render a single env")
-        cpus = os.cpu_count() or 1
-        threads = min(cpus, n) if threads is None else checks.integer(threads, "threads", 1, n)
         self.envs = [SphereRoll3DEnv(**kwargs) for _ in range(n)]
         first = self.envs[0]
+        if threads is None:
+            # a few MuJoCo steps per env step are too short to pay for waking the threads
+            many = first.substeps >= MIN_SUBSTEPS_FOR_THREADS
+            threads = min(os.cpu_count() or 1, n) if many else 1
+        else:
+            threads = checks.integer(threads, "threads", 1, n)
         self.num_envs = n
         self.threads = threads
         self.render_mode = None

@@ -370,9 +370,15 @@ def write_index(directory: str | Path | None = None) -> Path:
             tr = meta.get("training") or {}
             ev = meta.get("evaluation") or {}
             rms = ev.get("paper_circle_rms_m")
+            steps = str(tr.get("timesteps", "?"))
+            best = tr.get("best_eval") or {}
+            if tr.get("exported_model") == "best" and best.get("timesteps", 0) < tr.get(
+                "timesteps", 0
+            ):  # the exported policy is an earlier evaluation's best
+                steps += f" (exported: best at {best['timesteps']})"
             lines.append(
                 f"| `{prefix}{stem}.pt` | {algo} | {env_id} | {dt:g} | "
-                f"{tr.get('timesteps', '?')} | {tr.get('wall_time_s', float('nan')) / 60:.1f} | "
+                f"{steps} | {tr.get('wall_time_s', float('nan')) / 60:.1f} | "
                 f"{tr.get('seed', '?')} | {'?' if rms is None else f'{1000 * rms:.1f}'} | "
                 f"`{tr.get('command', '?')}` |"
             )

@@ -33,6 +33,7 @@ __all__ = [
     "available",
     "export_policy",
     "export_run",
+    "find_pretrained",
     "load_policy",
     "load_pretrained",
     "paper_circle_rms",
@@ -243,6 +244,19 @@ def load_pretrained(
         f"(algo, env_id, control_dt) must be one of the shipped agents: {listing}; "
         f"got ({algo!r}, {env_id!r}, {control_dt!r})"
     )
+
+
+def find_pretrained(
+    algo: str, env_id: str, control_dt: float | None = None, directory: str | Path | None = None
+) -> PretrainedPolicy | None:
+    """The shipped agent of ``(algo, env_id, control_dt)``, or None where there is none;
+    ``control_dt=None`` takes the first of any control period."""
+    for a, e, dt in available(directory):
+        if (a, e) == (algo, env_id) and (
+            control_dt is None or math.isclose(dt, float(control_dt), rel_tol=1e-9)
+        ):
+            return load_pretrained(a, e, dt, directory=directory)
+    return None
 
 
 def training_seeds(

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._common import BasePolicy, check_real, decode
-from .lqr import LQR, lqr_gain
+from .lqr import LQR, _weights, lqr_gain, zero_order_hold
 
 __all__ = ["PathFollower3D"]
 
@@ -67,8 +67,6 @@ class PathFollower3D(BasePolicy):
     estimate (rad), the last sideways velocity (m/s) and the "rolling away" flag.
     """
 
-    stateful = True
-
     def __init__(
         self,
         control_dt: float,
@@ -83,11 +81,7 @@ class PathFollower3D(BasePolicy):
         self.params = self.lqr.params
         self.radius = self.params.radius
         self.max_tilt = check_real(max_tilt, "max_tilt", high=1.2)
-        self.path_weights = np.asarray(path_weights, dtype=np.float64)
-        if self.path_weights.shape != (6,) or not np.all(np.isfinite(self.path_weights)):
-            raise ValueError(f"path_weights must be 6 real numbers >= 0, got {path_weights!r}")
-        if np.any(self.path_weights < 0):
-            raise ValueError(f"path_weights must be 6 real numbers >= 0, got {path_weights!r}")
+        self.path_weights = _weights(path_weights, "path_weights", 6)
         self.capture = check_real(capture, "capture")
         self.min_turn_radius = self.radius / np.tan(self.max_tilt)
         # along-track error cap (m) on a moving reference, for a fixed target, and the
@@ -104,8 +98,6 @@ class PathFollower3D(BasePolicy):
 
     def _path_gain(self, speed: float) -> np.ndarray:
         """Gain of the lean axis + heading + lateral error model at ``speed`` (m/s)."""
-        import scipy.signal  # the [control] extra, as for the LQR
-
         a_c, b_c, _ = self.axis_model.linearized()
         r = self.radius
         a = np.zeros((6, 6))
@@ -114,9 +106,7 @@ class PathFollower3D(BasePolicy):
         a[5, 4], a[5, 2] = -speed, r  # lateral error: heading error and sideways rolling
         b = np.zeros((6, 1))
         b[:4] = b_c
-        a_d, b_d, *_ = scipy.signal.cont2discrete(
-            (a, b, np.eye(6), np.zeros((6, 1))), self.control_dt, method="zoh"
-        )
+        a_d, b_d = zero_order_hold(a, b, self.control_dt)
         q = np.diag(self.path_weights)
         return lqr_gain(a_d, b_d, q, np.array([[self.lqr.torque_weight]]))[0]
 
@@ -221,7 +211,7 @@ class PathFollower3D(BasePolicy):
             moving, aligned & (np.sqrt(dist2) < self.align_error), np.sqrt(dist2) < self.capture
         )
         out = o.copy()
-        keep = near  # the LQR on the observation as it is
+        keep = near  # the LQR on the observation as it is, else the laws above
         out[:, 1] = np.where(keep, ey, forward)
         out[:, 3] = np.where(keep, o[:, 3], vel_err)
         out[:, 5] = np.where(keep, o[:, 5], accel)

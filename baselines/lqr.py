@@ -41,15 +41,21 @@ TUNED_WEIGHTS = {
 }
 
 
-def discrete_axis_model(axis_model: AxisModel, control_dt: float):
-    """Zero-order-hold discretization ``(A_d, B_d)`` of the linearized axis at ``control_dt``."""
+def zero_order_hold(a_c: np.ndarray, b_c: np.ndarray, control_dt: float):
+    """Zero-order-hold discretization ``(A_d, B_d)`` of ``dx/dt = A_c x + B_c u``."""
     import scipy.signal  # the [control] extra; imported here so ``import baselines`` needs none
 
-    a_c, b_c, _ = axis_model.linearized()
+    n = a_c.shape[0]
     a_d, b_d, *_ = scipy.signal.cont2discrete(
-        (a_c, b_c, np.eye(4), np.zeros((4, 1))), control_dt, method="zoh"
+        (a_c, b_c, np.eye(n), np.zeros((n, b_c.shape[1]))), control_dt, method="zoh"
     )
     return a_d, b_d
+
+
+def discrete_axis_model(axis_model: AxisModel, control_dt: float):
+    """Zero-order-hold discretization ``(A_d, B_d)`` of the linearized axis at ``control_dt``."""
+    a_c, b_c, _ = axis_model.linearized()
+    return zero_order_hold(a_c, b_c, control_dt)
 
 
 def lqr_gain(a_d, b_d, q, r):

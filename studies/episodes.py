@@ -32,14 +32,18 @@ def task_argument(task: str):
     return PAPER_CIRCLE if task == "paper_circle" else task
 
 
-def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict]:
-    """One episode per seed, all at once in the native vector env; records like ``rollout``."""
+def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs, info_keys=()) -> list[dict]:
+    """One episode per seed, all at once in the native vector env; records like ``rollout``.
+
+    ``info_keys``: further ``info`` entries to record per step (reset included), e.g. the 3D
+    env's ``"axle_tilt"``."""
     venv = gym.make_vec(
         env_id, num_envs=len(seeds), task=task_argument(task), control_dt=control_dt, **env_kwargs
     )
     obs, info = venv.reset(seed=[int(s) for s in seeds])
     n = len(seeds)
     pos, ref, err, torque = [info["position"]], [info["reference"]], [info["tracking_error"]], []
+    extra = {key: [info[key]] for key in info_keys}
     nonfinite = np.array(info["nonfinite"], dtype=bool)
     warnings = np.asarray(info.get("mujoco_warnings", np.zeros(n)), dtype=float)
     length = np.zeros(n, dtype=int)  # steps of each episode (they may end at different steps)
@@ -54,6 +58,8 @@ def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
         ref.append(info["reference"])
         err.append(info["tracking_error"])
         torque.append(info["torque"])
+        for key in info_keys:
+            extra[key].append(info[key])
         nonfinite |= live & np.asarray(info["nonfinite"], dtype=bool)
         if "mujoco_warnings" in info:
             warnings = np.where(live, info["mujoco_warnings"], warnings)
@@ -70,6 +76,7 @@ def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs) -> list[dict
             "torque": torque[:k, i],
             "dt": control_dt,
             "nonfinite": bool(nonfinite[i]),
+            **{key: np.asarray(values)[: k + 1, i] for key, values in extra.items()},
         }
         if "mujoco_warnings" in info:  # the 3D env counts them instead of printing them
             rec["mujoco_warnings"] = int(warnings[i])

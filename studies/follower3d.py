@@ -29,9 +29,9 @@ import numpy as np
 import sphere_env  # noqa: F401  (registers the ids)
 from baselines import LQR, PathFollower3D
 from sphere_env.cli import HelpFormatter
-from sphere_env.trajectories import PAPER_CIRCLE
 
 from . import reports
+from .episodes import run_vector, task_argument
 
 ENV_ID = "SphereRoll3D-v1"
 #: Follower3D, the heading-frame LQR, the PPO agent of SphereRoll-v1 as it is, the PPO agent
@@ -56,74 +56,51 @@ def make_policy(name: str, control_dt: float, params: dict, pretrained_dir=None)
     if name == "LQR":
         return LQR(control_dt, params=params)
     if name in ("PPO-3D", "PPO"):
-        import agents
+        from agents.pretrained import find_pretrained
 
         if params:  # the agents know only the paper's robot
             return None
         agent_env = ENV_ID if name == "PPO-3D" else "SphereRoll-v1"
-        for algo, env_id, dt in agents.available(pretrained_dir):
-            if (algo, env_id) == ("ppo", agent_env) and math.isclose(dt, control_dt):
-                return agents.load_pretrained(algo, env_id, dt, directory=pretrained_dir)
-        return None
+        return find_pretrained("ppo", agent_env, control_dt, pretrained_dir)
     raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
 
 
 def run_batch(policy, task: str, control_dt: float, seeds, params: dict) -> list[dict]:
     """One episode per seed in the vector env; the per-episode figures the targets need."""
-    venv = gym.make_vec(
-        ENV_ID,
-        num_envs=len(seeds),
-        task=PAPER_CIRCLE if task == "paper_circle" else task,
-        control_dt=control_dt,
-        params=params,
+    task_arg = task_argument(task)
+    records = run_vector(
+        ENV_ID, control_dt, task, seeds, policy, {"params": params}, ("axle_tilt", "slip_speed")
     )
-    obs, info = venv.reset(seed=list(seeds))
-    n = len(seeds)
-    starts = [_start_direction(env) for env in venv.unwrapped.envs]
-    errors, tilt, slip = [info["tracking_error"]], np.zeros(n), np.zeros(n)
-    warnings, done = np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
-    ended = np.zeros(n, dtype=bool)
-    state, start = None, np.ones(n, dtype=bool)
-    while not done.all():
-        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start[:] = False
-        obs, _, terminated, truncated, info = venv.step(action)
-        live = ~done
-        errors.append(np.where(live, info["tracking_error"], np.nan))
-        tilt = np.where(live, np.maximum(tilt, np.abs(info["axle_tilt"])), tilt)
-        slip = np.where(live, np.maximum(slip, info["slip_speed"]), slip)
-        warnings = np.where(live, info["mujoco_warnings"], warnings)
-        ended |= live & terminated
-        done |= terminated | truncated
-    venv.close()
-    errors = np.array(errors)
-    time_s = np.arange(len(errors)) * control_dt
     rows = []
-    for i, seed in enumerate(seeds):
-        err = errors[:, i][~np.isnan(errors[:, i])]
-        late = err[time_s[: len(err)] >= SETTLE_TIME]
+    for seed, rec in zip(seeds, records, strict=True):
+        err = np.linalg.norm(rec["reference"] - rec["position"], axis=1)
+        late = err[np.arange(len(err)) * control_dt >= SETTLE_TIME]
         row = {
             "seed": int(seed),
-            "start_direction_deg": starts[i],
+            "start_direction_deg": _start_direction(task_arg, int(seed)),
             "final_error_m": float(err[-1]),
             "rms_m": float(np.sqrt(np.mean(err**2))),
             # an episode that ended before 3 s (MuJoCo unstable) never settled
             "rms_after_3s_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.inf,
-            "max_tilt_deg": float(np.degrees(tilt[i])),
-            "max_slip_m_s": float(slip[i]),
-            "mujoco_warnings": int(warnings[i]),
-            "ended_early": bool(ended[i]),
+            "max_tilt_deg": float(np.degrees(np.max(np.abs(rec["axle_tilt"])))),
+            "max_slip_m_s": float(np.max(rec["slip_speed"])),
+            "mujoco_warnings": rec["mujoco_warnings"],
+            "ended_early": rec["nonfinite"],  # the 3D env ends an episode only then
         }
         row["meets_targets"] = meets_targets(row, task)
         rows.append(row)
     return rows
 
 
-def _start_direction(env) -> float:
+def _start_direction(task, seed: int) -> float:
     """Angle (deg) of the reference's first motion (or of the target) from the rolling
-    direction the robot starts in (ground +y), positive toward +x."""
-    position, velocity, _ = env.trajectory(0.0)
-    start = getattr(env.trajectory, "initial_position", position)
+    direction the robot starts in (ground +y), positive toward +x. The path is drawn as the
+    3D env draws it: the decoupled env, whose tasks it shares, resets without MuJoCo."""
+    env = gym.make("SphereRoll-v1", task=task)
+    env.reset(seed=seed)
+    trajectory = env.unwrapped.trajectory
+    position, velocity, _ = trajectory(0.0)
+    start = getattr(trajectory, "initial_position", position)
     direction = velocity if np.hypot(*velocity) > 1e-9 else position - start
     return float(np.degrees(np.arctan2(direction[0], direction[1])))
 

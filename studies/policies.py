@@ -23,10 +23,9 @@ the nominal parameters.
 from __future__ import annotations
 
 import importlib
-import math
 from collections.abc import Callable
 
-from agents import available, load_pretrained
+from agents.pretrained import find_pretrained
 from baselines import LQR, MPC, ComputedTorquePD, FuzzyPD, PathFollower3D
 from baselines.lqr import TUNED_WEIGHTS
 
@@ -99,16 +98,11 @@ def make_policy(name: str, env_id: str, control_dt: float, pretrained_dir=None, 
         return MPC(control_dt, model=model) if control_dt >= MPC_MIN_DT else None
     if name == "Follower3D":
         return PathFollower3D(control_dt) if env_id == "SphereRoll3D-v1" else None
+    if name == "PPO-3D":  # trained on the 3D robot: only there
+        if env_id != "SphereRoll3D-v1":
+            return None
+        return find_pretrained("ppo", env_id, control_dt, pretrained_dir)
     if name in LEARNED:
-        if name == "PPO-3D":  # trained on the 3D robot: only there
-            agent_env, key = env_id, ("ppo", env_id)
-            if env_id != "SphereRoll3D-v1":
-                return None
-        else:
-            agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
-            key = (name.lower(), agent_env)
-        for algo, e, dt in available(pretrained_dir):
-            if (algo, e) == key and math.isclose(dt, control_dt, rel_tol=1e-9):
-                return load_pretrained(algo, agent_env, control_dt, directory=pretrained_dir)
-        return None
+        agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
+        return find_pretrained(name.lower(), agent_env, control_dt, pretrained_dir)
     raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")

@@ -336,12 +336,9 @@ def _study_env(name: str, model: str | None, kwargs: dict):
 
 def _agent_3d(pretrained_dir=None):
     """The shipped PPO agent of SphereRoll3D-v1 (at 0.1 s), or None."""
-    import agents  # the agents' extra; this study runs without it
+    from agents.pretrained import find_pretrained  # the agents' extra, imported when needed
 
-    for algo, env_id, dt in agents.available(pretrained_dir):
-        if (algo, env_id) == ("ppo", "SphereRoll3D-v1"):
-            return agents.load_pretrained(algo, env_id, dt, directory=pretrained_dir)
-    return None
+    return find_pretrained("ppo", "SphereRoll3D-v1", directory=pretrained_dir)
 
 
 def markdown_table(rows: list[dict], columns: dict[str, str]) -> str:

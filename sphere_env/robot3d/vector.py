@@ -57,14 +57,14 @@ class SphereRoll3DVectorEnv(VectorEnv):
         n = checks.integer(num_envs, "num_envs")
         if kwargs.get("render_mode") is not None:
             raise ValueError("render_mode must be None for the vector env; render a single env")
+        if threads is not None:
+            threads = checks.integer(threads, "threads", 1, n)
         self.envs = [SphereRoll3DEnv(**kwargs) for _ in range(n)]
         first = self.envs[0]
         if threads is None:
             # a few MuJoCo steps per env step are too short to pay for waking the threads
             many = first.substeps >= MIN_SUBSTEPS_FOR_THREADS
             threads = min(os.cpu_count() or 1, n) if many else 1
-        else:
-            threads = checks.integer(threads, "threads", 1, n)
         self.num_envs = n
         self.threads = threads
         self.render_mode = None

@@ -8,6 +8,6 @@ The benchmark that compares them with the classical controllers is an applicatio
 ``python -m studies.benchmark``.
 """
 
-from .pretrained import available, load_pretrained
+from .shipped import available, load_pretrained
 
 __all__ = ["available", "load_pretrained"]

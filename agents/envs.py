@@ -1,4 +1,5 @@
-"""Training environments: randomized ("mixed") tasks and SB3 vector envs of SphereRoll.
+"""Training environments: randomized ("mixed") tasks, SB3 vector envs of SphereRoll and the
+training-only wrappers (reward shaping, action scale).
 
 ``task="mixed"`` trains on all three built-in tasks at once. It is stratified rather than drawn
 per episode: :class:`MixedTaskVectorEnv` splits its sub-envs into one native SphereRoll vector
@@ -14,7 +15,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 
 import sphere_env  # noqa: F401  (registers the env ids)
 from sphere_env.checks import is_integer
@@ -22,7 +23,14 @@ from sphere_env.trajectories import TASKS
 
 from .vec_adapter import GymnasiumVecEnvAdapter
 
-__all__ = ["MixedTaskVectorEnv", "TRAIN_TASKS", "make_vector_env", "make_sb3_env"]
+__all__ = [
+    "MixedTaskVectorEnv",
+    "TRAIN_TASKS",
+    "VecActionScale",
+    "VecRewardScale",
+    "make_sb3_env",
+    "make_vector_env",
+]
 
 #: Values of ``task`` accepted by the training tools.
 TRAIN_TASKS = (*TASKS, "mixed")
@@ -188,3 +196,57 @@ def make_sb3_env(env_id: str, task: str, num_envs: int, monitor: bool = True, **
     if monitor:
         env = VecMonitor(env)
     return env
+
+
+class VecRewardScale(VecEnvWrapper):
+    """Reward shaping for training: ``scale * (r - control_dt * w * e^2)``.
+
+    ``scale`` multiplies the env's reward (SAC's entropy bonus competes with the reward scale);
+    ``squared_error_weight`` ``w`` (1/m) adds a penalty on the squared tracking error ``e``
+    (``info["tracking_error"]``), which weighs large errors (the start from rest) more, as the
+    RMS error does. Both default to no change.
+    """
+
+    def __init__(
+        self,
+        venv: VecEnv,
+        scale: float = 1.0,
+        squared_error_weight: float = 0.0,
+        control_dt: float = 0.0,
+    ):
+        super().__init__(venv)
+        self.scale = float(scale)
+        self.squared_error_weight = float(squared_error_weight)
+        self.control_dt = float(control_dt)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        if self.squared_error_weight:
+            err = np.array([info.get("tracking_error", 0.0) for info in infos])
+            rewards = rewards - self.control_dt * self.squared_error_weight * err**2
+        return obs, (rewards * self.scale).astype(np.float32), dones, infos
+
+
+class VecActionScale(VecEnvWrapper):
+    """The agent's action ``a`` in [-1, 1] reaches the env as ``scale * a``.
+
+    ``scale`` in (0, 1] shrinks the torque range the agent acts in (to ``scale * max_torque``):
+    its random warm-up actions and its exploration noise shrink with it. Exported agents store
+    ``action_scale`` and multiply their action by it.
+    """
+
+    def __init__(self, venv: VecEnv, scale: float = 1.0):
+        super().__init__(venv)
+        self.scale = float(scale)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_async(self, actions):
+        self.venv.step_async(np.asarray(actions) * self.scale)
+
+    def step_wait(self):
+        return self.venv.step_wait()

@@ -9,7 +9,9 @@
 - :func:`optimal_tracking`: the best open-loop torques for one episode (CasADi and IPOPT), the
   limit no policy can beat.
 
-``baselines.metrics`` holds the step, tracking and torque metrics and :func:`rollout`;
+:mod:`baselines.rollout` runs episodes (:func:`rollout`, :func:`rollout_vector`),
+:mod:`baselines.metrics` holds the step, tracking and torque metrics,
+:mod:`baselines.catalog` makes every controller by name;
 ``python -m studies.reproduce`` reproduces the paper's Section V.
 
 Example
@@ -24,9 +26,10 @@ from .computed_torque import ComputedTorquePD
 from .follower3d import PathFollower3D
 from .fuzzy import FuzzyPD
 from .lqr import LQR
-from .metrics import rollout, step_metrics, summarize, torque_metrics, tracking_metrics
+from .metrics import step_metrics, summarize, torque_metrics, tracking_metrics
 from .mpc import MPC
-from .optimal import optimal_tracking
+from .rollout import rollout, rollout_vector
+from .trajopt import optimal_tracking
 
 __all__ = [
     "ComputedTorquePD",
@@ -36,6 +39,7 @@ __all__ = [
     "PathFollower3D",
     "optimal_tracking",
     "rollout",
+    "rollout_vector",
     "step_metrics",
     "summarize",
     "torque_metrics",

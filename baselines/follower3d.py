@@ -3,9 +3,9 @@
 The decoupled models never yaw. The 3D robot turns like a car whose steering angle is the
 axle's tilt: rolling sideways by ``s`` tilts the axle by ``phi = -s / R`` (the lean motor's
 decoupled axis, ``x = -R phi``), and rolling forward at ``v`` on a tilted axle turns the
-heading at ``v tan(phi) / R`` (measured in MuJoCo: ``tests/test_follower3d.py``), a car with
-wheelbase ``R``. A circle of curvature ``k`` is driven at the tilt ``phi = atan(k R)``, with the
-pendulum leaning as eq. (39) says.
+heading at ``v tan(phi) / R`` (checked against MuJoCo in
+``tests/baselines/test_follower3d.py``), a car with wheelbase ``R``. A circle of curvature
+``k`` is driven at the tilt ``phi = atan(k R)``, with the pendulum leaning as eq. (39) says.
 
 The tilt is not in the observation; the follower integrates it from the sideways velocity
 (observation entry 6 in the heading frame), so it is a policy with state, used as
@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import BasePolicy, check_real, decode
-from .lqr import LQR, _weights, lqr_gain, zero_order_hold
+from .base import BasePolicy, check_real, decode, weight_vector
+from .lqr import LQR, lqr_gain, zero_order_hold
 
 __all__ = ["PathFollower3D"]
 
@@ -67,6 +67,8 @@ class PathFollower3D(BasePolicy):
     estimate (rad), the last sideways velocity (m/s) and the "rolling away" flag.
     """
 
+    state_size = 3
+
     def __init__(
         self,
         control_dt: float,
@@ -81,7 +83,7 @@ class PathFollower3D(BasePolicy):
         self.params = self.lqr.params
         self.radius = self.params.radius
         self.max_tilt = check_real(max_tilt, "max_tilt", high=1.2)
-        self.path_weights = _weights(path_weights, "path_weights", 6)
+        self.path_weights = weight_vector(path_weights, "path_weights", 6)
         self.capture = check_real(capture, "capture")
         self.min_turn_radius = self.radius / np.tan(self.max_tilt)
         # along-track error cap (m) on a moving reference, for a fixed target, and the
@@ -110,27 +112,13 @@ class PathFollower3D(BasePolicy):
         q = np.diag(self.path_weights)
         return lqr_gain(a_d, b_d, q, np.array([[self.lqr.torque_weight]]))[0]
 
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        obs = np.asarray(observation)
-        single = obs.ndim == 1
-        batch = obs[None, :] if single else obs
-        n = batch.shape[0]
-        state = np.zeros((n, 3)) if state is None else np.array(state, dtype=np.float64)
-        if state.shape != (n, 3):
-            raise ValueError(f"state must have shape ({n}, 3) or be None, got {state.shape}")
-        if episode_start is not None:
-            state[np.broadcast_to(np.asarray(episode_start, dtype=bool), (n,))] = 0.0
-        obs64 = batch.astype(np.float64)
+    def _torque_with_state(self, obs, state):
+        obs64 = obs.astype(np.float64)
         modified, new_state, on_path = self._virtual_observation(obs64, state)
-        tau = self.lqr._torque(modified)
+        tau = self.lqr.torque(modified)
         if on_path.any():
             tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
-        action = np.minimum(np.maximum(tau / self.axis_model.max_torque, -1.0), 1.0)
-        action = action.astype(np.float32)
-        return (action[0] if single else action), new_state
-
-    def _torque(self, obs):  # BasePolicy's hook; predict above does the work
-        raise NotImplementedError("PathFollower3D has state: use predict(obs, state, start)")
+        return tau, new_state
 
     def _path_lean(self, o: np.ndarray, tilt: np.ndarray) -> np.ndarray:
         """Lean torque of the path regulator, in a frame mirrored so that the path runs ahead."""

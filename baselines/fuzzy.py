@@ -26,7 +26,7 @@ import numpy as np
 
 from sphere_env.checks import is_integer
 
-from ._common import check_real
+from .base import check_real
 from .computed_torque import ComputedTorquePD
 
 __all__ = [

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import AxisModel, BasePolicy, check_real, decode
+from .base import AxisModel, BasePolicy, check_real, decode, weight_vector
 
 __all__ = ["LQR", "TUNED_WEIGHTS", "discrete_axis_model", "lqr_gain"]
 
@@ -64,20 +64,6 @@ def lqr_gain(a_d, b_d, q, r):
 
     p = scipy.linalg.solve_discrete_are(a_d, b_d, q, r)
     return np.linalg.solve(r + b_d.T @ p @ b_d, b_d.T @ p @ a_d)
-
-
-def _weights(values, name: str, size: int) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be {size} real numbers in [0, inf), got {values!r}"
-        ) from None
-    if arr.shape == ():
-        arr = np.full(size, float(arr))
-    if arr.shape != (size,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{name} must be {size} real numbers in [0, inf), got {values!r}")
-    return arr
 
 
 class LQR(BasePolicy):
@@ -124,7 +110,7 @@ class LQR(BasePolicy):
         self.axis_model = AxisModel(params, model)
         self.model = self.axis_model.model
         self.params = self.axis_model.params
-        self.state_weights = _weights(state_weights, "state_weights", 4)
+        self.state_weights = weight_vector(state_weights, "state_weights", 4)
         self.torque_weight = check_real(torque_weight, "torque_weight")
         self.feedforward = bool(feedforward)
         self.a_d, self.b_d = discrete_axis_model(self.axis_model, self.control_dt)

@@ -1,12 +1,11 @@
-"""Performance metrics of a closed-loop run, and a rollout helper that records one.
+"""Performance metrics of a closed-loop run (recorded by :mod:`baselines.rollout`).
 
 - :func:`step_metrics`: rise time (10-90 %), overshoot and undershoot in %, 2 % settling time,
   peak -- the definitions of python-control's ``step_info`` (the tests compare against it);
 - :func:`tracking_metrics`: RMS and maximum of the position error;
 - :func:`torque_metrics`: peak torque, control effort ``integral of tau^2 dt``, fraction of
   time saturated;
-- :func:`rollout`: run a policy on a SphereRoll env and record time, positions, references,
-  torques and more, for any of the above and for plots.
+- :func:`summarize`: tracking and torque metrics of one recorded episode.
 """
 
 from __future__ import annotations
@@ -15,9 +14,7 @@ import math
 
 import numpy as np
 
-from sphere_env.checks import integer
-
-__all__ = ["step_metrics", "tracking_metrics", "torque_metrics", "rollout", "summarize"]
+__all__ = ["step_metrics", "tracking_metrics", "torque_metrics", "summarize"]
 
 
 def _first_time(time, mask):
@@ -134,92 +131,6 @@ def torque_metrics(torque, dt: float, max_torque: float = 2.5, rtol: float = 1e-
         "effort": float(np.sum(tau**2) * dt),
         "saturated_fraction": float(np.mean(sat)),
     }
-
-
-def rollout(
-    env,
-    policy,
-    seed: int | None = None,
-    options: dict | None = None,
-    hold: int = 1,
-    max_steps: int | None = None,
-) -> dict:
-    """Run ``policy`` on a single SphereRoll env for one episode and record it.
-
-    Parameters
-    ----------
-    env : gymnasium.Env
-        A ``SphereRoll`` env (``gym.make`` or the class); wrappers are fine.
-    policy : object with ``predict(obs) -> (action, state)`` or a callable ``obs -> action``
-        One with a ``control_dt`` attribute (LQR, MPC, shipped agents) must have been made
-        for the env's ``control_dt`` x ``hold``, else ``ValueError``.
-    seed, options : passed to ``env.reset``.
-    hold : int
-        Query the policy every ``hold`` env steps and hold its action in between (sample and
-        hold). With the env at a fine ``control_dt`` this simulates a slower controller while
-        recording the motion between its samples; ``hold=1`` is the plain loop.
-    max_steps : int, optional
-        Stop after this many env steps even if the episode goes on.
-
-    Returns
-    -------
-    dict of ndarrays
-        ``time`` (T+1,), ``position``, ``reference`` (T+1, 2), ``tracking_error`` (T+1,),
-        ``q``, ``qd`` (T+1, 4), ``observation`` (T+1, 14) at the states ``t_0 .. t_T``;
-        ``action``, ``torque`` (T, 2) and ``reward`` (T,) over the intervals
-        ``[t_k, t_k+1)``; ``dt`` (the env's control period), ``terminated``, ``truncated``,
-        ``nonfinite`` (bools, as 0-d arrays) and ``max_torque``.
-    """
-    hold = integer(hold, "hold")
-    designed = getattr(policy, "control_dt", None)
-    period = getattr(env.unwrapped, "control_dt", None)
-    if (
-        designed is not None
-        and period is not None
-        and not math.isclose(designed, period * hold, rel_tol=1e-9)
-    ):
-        raise ValueError(
-            f"policy control_dt ({designed:g} s) must be the env's control_dt x hold "
-            f"({period:g} s x {hold} = {period * hold:g} s): the policy was made for another "
-            "control period"
-        )
-    predict = policy.predict if hasattr(policy, "predict") else None
-    obs, info = env.reset(seed=seed, options=options)
-    keys = ("time", "position", "reference", "tracking_error", "q", "qd")
-    rec = {k: [info[k]] for k in keys}
-    rec["observation"] = [obs]
-    actions, torques, rewards = [], [], []
-    terminated = truncated = False
-    nonfinite = bool(info.get("nonfinite", False))
-    steps = 0
-    action = state = None
-    while not (terminated or truncated) and (max_steps is None or steps < max_steps):
-        if steps % hold == 0:
-            if predict is not None:  # SB3's protocol, state passed back (recurrent policies)
-                start = np.array([steps == 0])
-                action, state = predict(obs, state=state, episode_start=start, deterministic=True)
-            else:
-                action = policy(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        steps += 1
-        for k in keys:
-            rec[k].append(info[k])
-        rec["observation"].append(obs)
-        actions.append(np.asarray(action, dtype=float))
-        torques.append(info["torque"])
-        rewards.append(reward)
-        nonfinite = nonfinite or bool(info.get("nonfinite", False))
-    base = env.unwrapped
-    out = {k: np.asarray(v, dtype=float) for k, v in rec.items()}
-    out["action"] = np.asarray(actions, dtype=float).reshape(-1, 2)
-    out["torque"] = np.asarray(torques, dtype=float).reshape(-1, 2)
-    out["reward"] = np.asarray(rewards, dtype=float)
-    out["dt"] = float(base.control_dt)
-    out["max_torque"] = float(base.params.max_torque)
-    out["terminated"] = np.asarray(terminated)
-    out["truncated"] = np.asarray(truncated)
-    out["nonfinite"] = np.asarray(nonfinite)
-    return out
 
 
 def summarize(record: dict) -> dict:

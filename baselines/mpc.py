@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from ._common import AxisModel, BasePolicy, check_real, decode
-from .lqr import TUNED_WEIGHTS, _weights, discrete_axis_model, lqr_gain
+from .base import AxisModel, BasePolicy, check_real, decode, weight_vector
+from .lqr import TUNED_WEIGHTS, discrete_axis_model, lqr_gain
 
 __all__ = ["MPC", "DEFAULT_HORIZON_TIME"]
 
@@ -123,7 +123,7 @@ class MPC(BasePolicy):
         self.params = self.axis_model.params
         if state_weights is None:
             state_weights = DEFAULT_STATE_WEIGHTS[self.model]
-        self.state_weights = _weights(state_weights, "state_weights", 4)
+        self.state_weights = weight_vector(state_weights, "state_weights", 4)
         self.torque_weight = check_real(torque_weight, "torque_weight")
         self.a_d, self.b_d = discrete_axis_model(self.axis_model, self.control_dt)
         q = np.diag(self.state_weights)

@@ -13,9 +13,9 @@ from gymnasium.envs.registration import register, registry
 from . import trajectories
 from .analysis import radius_of_curvature
 from .config import EnvConfig
+from .observation_reward import Obs
 from .params import SphereParams
 from .sphere_roll import SphereRollEnv
-from .task import Obs
 
 __all__ = [
     "EnvConfig",

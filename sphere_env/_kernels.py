@@ -36,7 +36,7 @@ from .dynamics import (
     THETA,
     integrate_row,
 )
-from .task import OBS_DIM, observe_and_reward
+from .observation_reward import OBS_DIM, observe_and_reward
 from .trajectories import N_PATH_PARAMS
 
 # Columns of ``rows``.

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import checks
 from .dynamics import K_GX, K_GY, K_R, model_constants
-from .task import OBS_HIGH
+from .observation_reward import OBS_HIGH
 from .trajectories import Trajectory, as_trajectory, evaluate, sample_task
 
 __all__ = [

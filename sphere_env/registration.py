@@ -9,10 +9,17 @@ from __future__ import annotations
 
 from .sphere_roll import SphereRollEnv
 
-__all__ = ["MODEL_OF_ID", "make_v0", "make_v1", "make_vec_v0", "make_vec_v1"]
+__all__ = ["MODEL_OF_ID", "decoupled_model", "make_v0", "make_v1", "make_vec_v0", "make_vec_v1"]
 
 #: The model each registered id stands for.
 MODEL_OF_ID = {"SphereRoll-v0": "paper", "SphereRoll-v1": "rolling"}
+
+
+def decoupled_model(env_id: str) -> str:
+    """The decoupled model (``"paper"`` or ``"rolling"``) of ``env_id``: a model-based
+    controller's own model on that env. The 3D robot rolls as the corrected model says, so
+    ``SphereRoll3D-v0`` and ``-v1`` (and any other id) map to ``"rolling"``."""
+    return MODEL_OF_ID.get(env_id, "rolling")
 
 
 def _model(env_id: str, kwargs: dict) -> str:

@@ -12,8 +12,8 @@ from . import _kernels as kn
 from .config import ConfiguredEnv, EnvConfig, check_render_mode
 from .dynamics import check_model, model_constants
 from .episode import check_action, noisy_observation, randomized_plant, reset_episode
+from .observation_reward import OBS_HIGH, Obs
 from .rendering import RendererOwner
-from .task import OBS_HIGH, Obs
 from .trajectories import evaluate, path_positions
 
 __all__ = ["SphereRollEnv", "Obs"]

@@ -15,7 +15,7 @@ from . import checks
 from .config import ConfiguredEnv, EnvConfig
 from .dynamics import check_model, model_constants
 from .episode import episode_setup, noisy_observation, randomized_plant, vector_reset_arguments
-from .task import OBS_DIM, OBS_HIGH
+from .observation_reward import OBS_DIM, OBS_HIGH
 from .trajectories import as_trajectory, evaluate
 
 __all__ = ["SphereRollVectorEnv"]

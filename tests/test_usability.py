@@ -36,9 +36,9 @@ def test_action_scale_reaches_env_and_exported_policy():
     pytest.importorskip("stable_baselines3")
     import torch
 
+    from agents.envs import VecActionScale
     from agents.hyperparameters import action_scale
-    from agents.pretrained import PretrainedPolicy, build_actor
-    from agents.train import VecActionScale
+    from agents.shipped import PretrainedPolicy, build_actor
 
     class Recorder:  # the smallest VecEnv stand-in: remembers what it was asked to do
         num_envs, observation_space, action_space = 1, None, None

@@ -2,14 +2,14 @@
 
 ``python -m rl_zoo3.train --algo sac --env SphereRoll-v1 --gym-packages sphere_env
 --conf-file agents.zoo.sac`` reads :data:`agents.zoo.sac.hyperparams`, the content of
-``agents/hyperparams/zoo/sac.yml`` (the same file works as ``--conf-file PATH``).
+``agents/zoo/sac.yml`` (the same file works as ``--conf-file PATH``).
 """
 
 from pathlib import Path
 
 import yaml
 
-ZOO_DIR = Path(__file__).resolve().parent.parent / "hyperparams" / "zoo"
+ZOO_DIR = Path(__file__).resolve().parent
 
 
 def load(algo: str) -> dict:

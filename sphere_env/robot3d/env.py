@@ -15,10 +15,9 @@ from .. import checks
 from ..config import ConfiguredEnv, EnvConfig, check_render_mode
 from ..dynamics import MAX_POSITION, MAX_RATE, model_constants
 from ..episode import check_action, noisy_observation, reset_episode
+from ..observation_reward import OBS_DIM, OBS_HIGH
 from ..rendering import RendererOwner
-from ..task import OBS_DIM, OBS_HIGH
-from ..trajectories import evaluate, path_positions
-from ._headless import offscreen_renderer
+from ..trajectories import evaluate
 from .kinematics import (
     AUX3D_DIM,
     AUX_ANG_X,
@@ -42,6 +41,7 @@ from .kinematics import (
     state_to_mujoco,
 )
 from .mjcf import build_model
+from .scene import SceneRenderer
 
 __all__ = ["SphereRoll3DEnv", "MUJOCO_LOGGER"]
 
@@ -49,28 +49,6 @@ __all__ = ["SphereRoll3DEnv", "MUJOCO_LOGGER"]
 #: instead of the console and ./MUJOCO_LOG.TXT; the env counts the instability warnings itself
 #: (``info["nonfinite"]``). Importing the env installs the handler for the whole process.
 MUJOCO_LOGGER = logging.getLogger("sphere_env.robot3d.mujoco")
-
-
-#: Colours of the reference path and of the robot's trail in rgb_array frames.
-PATH_RGBA = np.array([1.0, 0.55, 0.1, 1.0], dtype=np.float32)
-TRAIL_RGBA = np.array([0.15, 0.35, 0.9, 1.0], dtype=np.float32)
-
-
-def _draw_polyline(scene, points: np.ndarray, rgba: np.ndarray, width: float) -> None:
-    """Add a flat polyline on the floor to a ``mujoco.MjvScene`` (as long as it has room)."""
-    for p0, p1 in zip(points[:-1], points[1:], strict=True):
-        if scene.ngeom >= scene.maxgeom:
-            return
-        if np.allclose(p0, p1):
-            continue
-        geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(
-            geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9), rgba
-        )
-        start = np.array([p0[0], p0[1], 0.002])
-        end = np.array([p1[0], p1[1], 0.002])
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, start, end)
-        scene.ngeom += 1
 
 
 def _log_mujoco_warning(message: str) -> None:
@@ -83,7 +61,7 @@ mujoco.set_mju_user_warning(_log_mujoco_warning)
 _SETTLE_TIME = 0.5
 
 
-class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
+class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
     r"""The full 3D spherical rolling robot in MuJoCo, with SphereRoll-v1's interface.
 
     ## Description
@@ -160,8 +138,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
     extras ``heading`` (rad, the axle's direction on the ground measured from the x axis; 0 at
     reset; ill-defined while the axle stands vertical), ``axle_tilt`` (rad, the axle's angle
     above the horizontal), ``slip_speed`` (m/s, the horizontal velocity of the shell's
-    material point at the contact point; MuJoCo's contact is soft, the shell sinks about
-    5e-7 m into the floor at the defaults and the contact point is halfway into that depth),
+    material point at the contact point; MuJoCo's contact is soft, the shell sinks slightly
+    into the floor and the contact point is halfway into that depth),
     ``yaw_rate`` (rad/s, the shell's angular velocity about the vertical), ``mujoco_warnings``
     (MuJoCo's instability warnings so far this episode; each ends the episode),
     ``pendulum_tilt`` (rad, the pendulum's angles ``(a_x, a_y)`` from the vertical as above but
@@ -193,8 +171,8 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
       it, and the pendulum angles are its tilts about x' (forward) and y' (sideways) with their
       current rates (including the frame's turning). The decoupled models never yaw, so their
       ground frame is their heading frame: every policy made for SphereRoll-v1 runs on v1
-      unchanged, and the v1 LQR tracks the paper circle here as on SphereRoll-v1 (16.1 mm
-      against 16.0 mm at 0.1 s). Reward and ``info`` (ground frame) as in v0.
+      unchanged, and the v1 LQR tracks the paper circle here about as well as on
+      SphereRoll-v1. Reward and ``info`` (ground frame) as in v0.
     - v0 (``frame="ground"``): first version (MuJoCo, RK4 at 1 ms, free shell, pendulum on a
       gimbal at the centre), observation in the ground frame. Once the robot turns, its axle no
       longer points along x and the ground-frame errors reach the wrong motor: policies for the
@@ -437,31 +415,3 @@ class SphereRoll3DEnv(ConfiguredEnv, RendererOwner, gym.Env):
         scratch.qvel[:] = self.mj_data.qvel
         mujoco.mj_forward(self.mj_model, scratch)
         return float(scratch.energy[0] + scratch.energy[1])
-
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'.")
-            return None
-        if self._renderer is None:
-            self._renderer = offscreen_renderer(self.mj_model, self.height, self.width)
-        self.mj_data.mocap_pos[self._target_mocap] = (self._ref[0], self._ref[1], 0.0)
-        mujoco.mj_forward(self.mj_model, self._render_data())
-        self._renderer.update_scene(self._render_data_cache, camera="track")
-        if self._planned is None:  # the whole episode's reference, drawn on the floor
-            self._planned = path_positions(self.trajectory, self.max_steps * self.control_dt, 200)
-        scene = self._renderer.scene  # the reference (orange) and the trail (blue) on the floor
-        _draw_polyline(scene, self._planned, PATH_RGBA, 0.04 * self.params.radius)
-        trail = np.array(self._trail)
-        stride = max(1, len(trail) // 300)
-        _draw_polyline(scene, trail[::stride], TRAIL_RGBA, 0.06 * self.params.radius)
-        return self._renderer.render().copy()
-
-    def _render_data(self):
-        # Render from a copy so drawing never touches the simulation's warm start.
-        cache = getattr(self, "_render_data_cache", None)
-        if cache is None:
-            cache = self._render_data_cache = mujoco.MjData(self.mj_model)
-        cache.qpos[:] = self.mj_data.qpos
-        cache.qvel[:] = self.mj_data.qvel
-        cache.mocap_pos[:] = self.mj_data.mocap_pos
-        return cache

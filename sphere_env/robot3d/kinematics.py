@@ -9,8 +9,8 @@ import numpy as np
 
 from ..checks import positive
 from ..episode import check_initial_state
+from ..observation_reward import observe_and_reward
 from ..params import SphereParams, as_params
-from ..task import observe_and_reward
 
 __all__ = ["state_to_mujoco", "observe3d"]
 
@@ -102,7 +102,8 @@ def _tilts(ux, uy, uz, dux, duy, duz):
 def observe3d(qpos, qvel, ref, radius, act_sq, weights, dt, obs, aux, heading_frame=False):
     """Write the observation and the 3D extras ``aux`` from ``qpos``, ``qvel``; return the reward.
 
-    ``ref``, ``act_sq``, ``weights`` and ``dt`` as in :func:`sphere_env.task.observe_and_reward`;
+    ``ref``, ``act_sq``, ``weights`` and ``dt`` as in
+    :func:`sphere_env.observation_reward.observe_and_reward`;
     ``aux`` takes the columns ``AUX_*`` of this module. ``heading_frame``: the observation's
     vectors (errors, reference acceleration, velocity) and pendulum angles and rates in the
     robot's heading frame (x' along the axle's ground projection, y' the rolling direction)

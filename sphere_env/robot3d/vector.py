@@ -17,8 +17,8 @@ from .env import SphereRoll3DEnv
 
 __all__ = ["SphereRoll3DVectorEnv"]
 
-#: With fewer MuJoCo steps per env step, the default is one thread (at control_dt 1 ms two
-#: threads measured 2.5x slower than one: the Python between the steps dominates).
+#: With fewer MuJoCo steps per env step, the default is one thread: the Python between the
+#: steps then dominates, and threads only add their hand-over (docs: the speed page).
 MIN_SUBSTEPS_FOR_THREADS = 10
 
 

@@ -1,0 +1,407 @@
+"""Shipped agents: deterministic actors stored as torch weights plus plain JSON metadata.
+
+An SB3 ``.zip`` file unpickles arbitrary objects (cloudpickle) when loaded, so a model zip
+runs code from whoever wrote it. Shipped agents therefore keep only what the deterministic
+policy needs: the actor network's weights in ``<name>.pt`` (a plain ``state_dict`` of
+tensors, read with ``torch.load(..., weights_only=True)``) and, in ``<name>.json``, its
+architecture, the observation normalization statistics, and how it was trained (command, seed,
+steps, wall time).
+
+The actor maps a normalized observation through an MLP; PPO's action is its output clipped to
+[-1, 1] (as SB3's ``predict`` clips), SAC's is its ``tanh``. ``predict`` matches SB3's
+``model.predict(..., deterministic=True)`` on the VecNormalize-d observation.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from . import algos
+from .hyperparameters import action_scale
+
+__all__ = [
+    "PRETRAINED_DIR",
+    "SEEDS_DIR",
+    "PretrainedPolicy",
+    "available",
+    "export_policy",
+    "export_run",
+    "find_pretrained",
+    "load_policy",
+    "load_pretrained",
+    "paper_circle_rms",
+    "policy_from_sb3",
+    "training_seeds",
+    "write_index",
+]
+
+PRETRAINED_DIR = Path(__file__).with_name("pretrained")
+#: Agents of other training seeds, same hyperparameters: ``SEEDS_DIR/seed<N>/<stem>.pt``.
+SEEDS_DIR = PRETRAINED_DIR / "seeds"
+FORMAT_VERSION = 1
+
+
+def build_actor(obs_dim: int, hidden: list[int], act_dim: int, activation: str) -> nn.Sequential:
+    """``Linear, act, ..., Linear`` with the given hidden sizes."""
+    act = algos.activation(activation)
+    layers: list[nn.Module] = []
+    size = obs_dim
+    for width in hidden:
+        layers += [nn.Linear(size, width), act()]
+        size = width
+    layers.append(nn.Linear(size, act_dim))
+    return nn.Sequential(*layers)
+
+
+class PretrainedPolicy:
+    """A deterministic actor with SB3-style ``predict``.
+
+    Parameters
+    ----------
+    actor : torch.nn.Sequential
+        Maps normalized observations to pre-squash actions.
+    metadata : dict
+        The JSON metadata (``algo``, ``env_id``, ``control_dt``, ``squash``, ``obs_norm``, ...).
+    """
+
+    def __init__(self, actor: nn.Sequential, metadata: dict[str, Any]):
+        self.actor = actor.eval()
+        self.metadata = metadata
+        self.algo = metadata["algo"]
+        self.env_id = metadata["env_id"]
+        self.control_dt = float(metadata["control_dt"])
+        if metadata["squash"] not in ("clip", "tanh"):
+            raise ValueError(f"squash must be 'clip' or 'tanh', got {metadata['squash']!r}")
+        self.squash = metadata["squash"]
+        norm = metadata.get("obs_norm")
+        if norm is None:
+            self._mean = self._scale = None
+        else:
+            self._mean = np.asarray(norm["mean"], dtype=np.float64)
+            self._scale = np.sqrt(np.asarray(norm["var"], dtype=np.float64) + norm["epsilon"])
+            self._clip = float(norm["clip_obs"])
+        self.obs_dim = int(metadata["obs_dim"])
+        # agents trained with agents.train's action_scale act in [-scale, scale] (default 1)
+        self.action_scale = float(metadata.get("action_scale", 1.0))
+
+    def __repr__(self) -> str:
+        return (
+            f"PretrainedPolicy(algo={self.algo!r}, env_id={self.env_id!r}, "
+            f"control_dt={self.control_dt})"
+        )
+
+    def normalize(self, observation: np.ndarray) -> np.ndarray:
+        """Observation as the network sees it (VecNormalize's transform, frozen)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        if self._mean is None:
+            return obs
+        return np.clip((obs - self._mean) / self._scale, -self._clip, self._clip)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """Action for one observation ``(obs_dim,)`` or a batch ``(n, obs_dim)``.
+
+        Returns ``(action, None)`` like SB3. Shipped agents are deterministic:
+        ``deterministic=False`` raises ``ValueError``.
+        """
+        if not deterministic:
+            raise ValueError("deterministic must be True: shipped agents keep only the mean action")
+        obs = np.asarray(observation)
+        single = obs.ndim == 1
+        if obs.shape[-1:] != (self.obs_dim,) or obs.ndim not in (1, 2):
+            raise ValueError(
+                f"observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
+                f"got {obs.shape}"
+            )
+        batch = self.normalize(obs.reshape(-1, self.obs_dim))
+        with torch.no_grad():
+            out = self.actor(torch.as_tensor(batch, dtype=torch.float32)).numpy()
+        action = np.tanh(out) if self.squash == "tanh" else np.clip(out, -1.0, 1.0)
+        if self.action_scale != 1.0:
+            action = self.action_scale * action
+        return (action[0] if single else action), None
+
+    __call__ = predict
+
+
+# -- conversion from SB3 -------------------------------------------------------------------
+def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
+    """The deterministic actor of an SB3 PPO or SAC ``model`` as a :class:`PretrainedPolicy`.
+
+    ``vec_normalize`` is the ``VecNormalize`` whose observation statistics the model was trained
+    with (or None). Extra ``metadata`` (``env_id``, ``control_dt``, ...) is stored as given.
+    """
+    from stable_baselines3 import PPO, SAC
+
+    if isinstance(model, PPO):
+        algo = "ppo"
+        body = model.policy.mlp_extractor.policy_net
+        head = model.policy.action_net
+        activation = algos.activation_name(model.policy.activation_fn)
+    elif isinstance(model, SAC):
+        algo = "sac"
+        body = model.actor.latent_pi
+        head = model.actor.mu
+        activation = algos.activation_name(model.actor.activation_fn)
+        if model.actor.use_sde:
+            raise ValueError("model must be trained with use_sde=False to be exported")
+    else:
+        raise ValueError(f"model must be a stable-baselines3 PPO or SAC, got {type(model)!r}")
+    linears = [m for m in body if isinstance(m, nn.Linear)] + [head]
+    obs_dim = linears[0].in_features
+    hidden = [m.out_features for m in linears[:-1]]
+    actor = build_actor(obs_dim, hidden, head.out_features, activation)
+    targets = [m for m in actor if isinstance(m, nn.Linear)]
+    with torch.no_grad():
+        for src, dst in zip(linears, targets, strict=True):
+            dst.weight.copy_(src.weight)
+            dst.bias.copy_(src.bias)
+    obs_norm = None
+    if vec_normalize is not None and vec_normalize.norm_obs:
+        obs_norm = {
+            "mean": vec_normalize.obs_rms.mean.tolist(),
+            "var": vec_normalize.obs_rms.var.tolist(),
+            "epsilon": float(vec_normalize.epsilon),
+            "clip_obs": float(vec_normalize.clip_obs),
+        }
+    meta = {
+        "format": FORMAT_VERSION,
+        "algo": algo,
+        "env_id": metadata.pop("env_id", None),
+        "control_dt": metadata.pop("control_dt", None),
+        "obs_dim": obs_dim,
+        "act_dim": head.out_features,
+        "hidden": hidden,
+        "activation": activation,
+        "squash": algos.SQUASH[algo],
+        "obs_norm": obs_norm,
+        **metadata,
+    }
+    return PretrainedPolicy(actor, meta)
+
+
+def file_stem(algo: str, env_id: str, control_dt: float) -> str:
+    return f"{algo}_{env_id}_dt{control_dt:g}"
+
+
+def export_policy(policy: PretrainedPolicy, directory: str | Path) -> Path:
+    """Write ``<algo>_<env_id>_dt<control_dt>.pt`` and ``.json`` into ``directory``."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    stem = file_stem(policy.algo, policy.env_id, policy.control_dt)
+    torch.save(policy.actor.state_dict(), directory / f"{stem}.pt")
+    (directory / f"{stem}.json").write_text(json.dumps(policy.metadata, indent=2) + "\n")
+    return directory / f"{stem}.pt"
+
+
+def load_policy(path: str | Path) -> PretrainedPolicy:
+    """Load ``<stem>.pt`` with ``<stem>.json`` beside it (weights only, no unpickling)."""
+    path = Path(path)
+    meta = json.loads(path.with_suffix(".json").read_text())
+    if meta.get("format") != FORMAT_VERSION:
+        raise ValueError(f"format must be {FORMAT_VERSION}, got {meta.get('format')!r} in {path}")
+    actor = build_actor(meta["obs_dim"], meta["hidden"], meta["act_dim"], meta["activation"])
+    actor.load_state_dict(torch.load(path.with_suffix(".pt"), weights_only=True))
+    return PretrainedPolicy(actor, meta)
+
+
+def available(directory: str | Path | None = None) -> list[tuple[str, str, float]]:
+    """``(algo, env_id, control_dt)`` of every agent in ``directory`` (default: shipped)."""
+    directory = Path(directory) if directory is not None else PRETRAINED_DIR
+    found = []
+    for meta_path in sorted(directory.glob("*.json")):
+        meta = json.loads(meta_path.read_text())
+        if meta.get("format") == FORMAT_VERSION and meta_path.with_suffix(".pt").exists():
+            found.append((meta["algo"], meta["env_id"], float(meta["control_dt"])))
+    return found
+
+
+def load_pretrained(
+    algo: str,
+    env_id: str = "SphereRoll-v1",
+    control_dt: float = 0.1,
+    directory: str | Path | None = None,
+) -> PretrainedPolicy:
+    """A shipped agent: ``load_pretrained("ppo", "SphereRoll-v1", 0.1).predict(obs)``.
+
+    ``algo`` is case-insensitive. Raises ``ValueError`` listing the available
+    ``(algo, env_id, control_dt)`` when there is no agent for this combination.
+    """
+    directory = Path(directory) if directory is not None else PRETRAINED_DIR
+    choices = available(directory)
+    key = algo.lower() if isinstance(algo, str) else algo  # "PPO" as well as "ppo"
+    for a, e, dt in choices:
+        if a == key and e == env_id and math.isclose(dt, float(control_dt), rel_tol=1e-9):
+            return load_policy(directory / f"{file_stem(a, e, dt)}.pt")
+    listing = ", ".join(f"({a!r}, {e!r}, {dt:g})" for a, e, dt in choices) or "none"
+    raise ValueError(
+        f"(algo, env_id, control_dt) must be one of the shipped agents: {listing}; "
+        f"got ({algo!r}, {env_id!r}, {control_dt!r})"
+    )
+
+
+def find_pretrained(
+    algo: str, env_id: str, control_dt: float | None = None, directory: str | Path | None = None
+) -> PretrainedPolicy | None:
+    """The shipped agent of ``(algo, env_id, control_dt)``, or None where there is none;
+    ``control_dt=None`` takes the first of any control period."""
+    for a, e, dt in available(directory):
+        if (a, e) == (algo, env_id) and (
+            control_dt is None or math.isclose(dt, float(control_dt), rel_tol=1e-9)
+        ):
+            return load_pretrained(a, e, dt, directory=directory)
+    return None
+
+
+def training_seeds(
+    algo: str, env_id: str, control_dt: float, directory: str | Path | None = None
+) -> list[tuple[int, PretrainedPolicy]]:
+    """``(training seed, policy)`` of every agent of this combination, the shipped one first.
+
+    The shipped agent comes from ``directory`` (default: shipped), the others from its
+    ``seeds/seed<N>/`` folders. Empty when there is no shipped agent.
+    """
+    directory = Path(directory) if directory is not None else PRETRAINED_DIR
+    try:
+        shipped = load_pretrained(algo, env_id, control_dt, directory=directory)
+    except ValueError:
+        return []
+    out = [(_training_seed(shipped), shipped)]
+    for folder in sorted((directory / "seeds").glob("seed*")):
+        try:
+            policy = load_pretrained(algo, env_id, control_dt, directory=folder)
+        except ValueError:
+            continue
+        out.append((_training_seed(policy), policy))
+    return out
+
+
+def _training_seed(policy: PretrainedPolicy) -> int | None:
+    return (policy.metadata.get("training") or {}).get("seed")
+
+
+def export_run(
+    run_dir: str | Path, directory: str | Path, which: str = "best", evaluation: dict | None = None
+) -> Path:
+    """Export ``RUN/<which>_model.zip`` (+ VecNormalize statistics) of an ``agents.train`` run.
+
+    The metadata records the run's command, seed, steps and wall time from ``RUN/run.json``,
+    and ``evaluation`` (default: :func:`paper_circle_rms` of the exported policy).
+    This loads the run's own ``.zip`` (cloudpickle): use it on runs you made yourself.
+    """
+    import pickle
+
+    run_dir = Path(run_dir)
+    record = json.loads((run_dir / "run.json").read_text())
+    algo = record["args"]["algo"]
+    model = algos.algorithm(algo).load(str(run_dir / f"{which}_model.zip"), device="cpu")
+    vecnorm = None
+    stats = run_dir / f"{which}_vecnormalize.pkl"
+    if stats.exists():
+        with open(stats, "rb") as fh:  # VecNormalize pickles without its env
+            vecnorm = pickle.load(fh)
+    best = run_dir / "best.json"
+    training = {
+        "command": record["command"],
+        "seed": record["seed"],
+        "timesteps": record["timesteps"],
+        "wall_time_s": record["wall_time_s"],
+        "task": record["args"]["task"],
+        "env_kwargs": record["args"].get("env_kwargs", []),
+        "hyperparams": record["hyperparams"],
+        "gamma": record["gamma"],
+        "n_envs": record["n_envs"],
+        "exported_model": which,
+        "best_eval": json.loads(best.read_text()) if best.exists() else None,
+    }
+    scale = action_scale(record["hyperparams"])
+    extra = {"action_scale": scale} if scale != 1.0 else {}
+    policy = policy_from_sb3(
+        model,
+        vecnorm,
+        env_id=record["args"]["env"],
+        control_dt=record["args"]["control_dt"],
+        training=training,
+        **extra,
+    )
+    policy.metadata["evaluation"] = paper_circle_rms(policy) if evaluation is None else evaluation
+    return export_policy(policy, directory)
+
+
+def paper_circle_rms(policy: PretrainedPolicy, env_id: str | None = None) -> dict[str, float]:
+    """RMS and maximum error (m) of ``policy`` on the paper's circle from rest.
+
+    Radius 1 m, period 20 s, one lap, at the policy's ``control_dt``, on ``env_id`` (default
+    the policy's own env); errors sampled at the control instants, t = 0 included.
+    """
+    import gymnasium as gym
+
+    import sphere_env  # noqa: F401
+    from sphere_env.trajectories import PAPER_CIRCLE
+
+    env = gym.make(env_id or policy.env_id, task=PAPER_CIRCLE, control_dt=policy.control_dt)
+    obs, info = env.reset(seed=0)
+    errors = [info["tracking_error"]]
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        errors.append(info["tracking_error"])
+        done = terminated or truncated
+    err = np.asarray(errors)
+    return {
+        "paper_circle_rms_m": float(np.sqrt(np.mean(err**2))),
+        "paper_circle_max_m": float(err.max()),
+    }
+
+
+def write_index(directory: str | Path | None = None) -> Path:
+    """Write ``README.md`` in ``directory``: a table of its agents and how each was trained."""
+    directory = Path(directory) if directory is not None else PRETRAINED_DIR
+    lines = [
+        "# Shipped agents",
+        "",
+        "Generated by `agents.shipped.write_index()` from the JSON files here. Load with",
+        "`agents.load_pretrained(algo, env_id, control_dt)`. RMS: the paper's circle (radius",
+        "1 m, period 20 s, from rest) at the agent's control period.",
+        "",
+        "| file | algo | env | control_dt (s) | steps | wall time (min) | seed | RMS (mm) "
+        "| command |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    folders = [("", directory)] + [
+        (f"seeds/{f.name}/", f) for f in sorted((directory / "seeds").glob("seed*"))
+    ]
+    for prefix, folder in folders:
+        for algo, env_id, dt in available(folder):
+            stem = file_stem(algo, env_id, dt)
+            meta = json.loads((folder / f"{stem}.json").read_text())
+            tr = meta.get("training") or {}
+            ev = meta.get("evaluation") or {}
+            rms = ev.get("paper_circle_rms_m")
+            steps = str(tr.get("timesteps", "?"))
+            best = tr.get("best_eval") or {}
+            if tr.get("exported_model") == "best" and best.get("timesteps", 0) < tr.get(
+                "timesteps", 0
+            ):  # the exported policy is an earlier evaluation's best
+                steps += f" (exported: best at {best['timesteps']})"
+            lines.append(
+                f"| `{prefix}{stem}.pt` | {algo} | {env_id} | {dt:g} | "
+                f"{steps} | {tr.get('wall_time_s', float('nan')) / 60:.1f} | "
+                f"{tr.get('seed', '?')} | {'?' if rms is None else f'{1000 * rms:.1f}'} | "
+                f"`{tr.get('command', '?')}` |"
+            )
+    lines += [
+        "",
+        "`seeds/seed<N>/`: agents of other training seeds with the same hyperparameters, for the",
+        "benchmark's training-seed study (`studies.seeds`); `load_pretrained(...,",
+        "directory=agents.shipped.SEEDS_DIR / 'seed1')` loads one.",
+    ]
+    path = directory / "README.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

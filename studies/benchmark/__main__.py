@@ -1,0 +1,5 @@
+"""``python -m studies.benchmark``."""
+
+from .cli import main
+
+raise SystemExit(main())

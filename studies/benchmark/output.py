@@ -1,0 +1,56 @@
+"""Writing the benchmark's results into a folder."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from agents import available
+from baselines.computed_torque import TUNED_GAINS
+from baselines.lqr import TUNED_WEIGHTS
+
+from ..common import reports
+from . import seeds
+from .config import CONDITIONS, Config
+from .limits import optimal_markdown, optimal_rows
+from .tables import best_by_family, markdown_table
+
+
+def write_outputs(
+    out: Path, cfg: Config, rows, summary, traces, seed_study=((), ()), limits=None
+) -> None:
+    """Write the results; no wall-clock fields, so the same run gives the same files."""
+    out.mkdir(parents=True, exist_ok=True)
+    seed_rows, seed_summary = seed_study
+    if seed_summary:
+        reports.write_json(out / "seeds.json", {"summary": seed_summary, "rows": seed_rows})
+        (out / "seeds.md").write_text(seeds.markdown(seed_summary, cfg.seed_episodes))
+    keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in rows[0], k))
+    reports.write_csv(out / "results.csv", rows, keys)
+    reports.write_csv(out / "summary.csv", summary)
+    agents_info = [
+        {"algo": a, "env_id": e, "control_dt": dt} for a, e, dt in available(cfg.pretrained_dir)
+    ]
+    reports.write_json(
+        out / "results.json",
+        {
+            "config": dataclasses.asdict(cfg),
+            "conditions": CONDITIONS,
+            "ct_tuned": TUNED_GAINS,
+            "lqr_tuned": TUNED_WEIGHTS,
+            "pretrained": agents_info,
+            "best_on_paper_circle": best_by_family(summary),
+            "summary": summary,
+            "rows": rows,
+        },
+    )
+    (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
+    if limits is None:
+        limits = optimal_rows(cfg, summary)
+    if limits:
+        reports.write_json(out / "optimal.json", limits)
+        (out / "optimal_table.md").write_text(optimal_markdown(limits, cfg.policies) + "\n")
+    if cfg.plots:
+        from .plots import plot_all
+
+        plot_all(out, cfg, summary, traces)

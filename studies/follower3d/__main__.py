@@ -1,0 +1,5 @@
+"""``python -m studies.follower3d``."""
+
+from .targets import main
+
+raise SystemExit(main())

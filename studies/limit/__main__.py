@@ -1,0 +1,5 @@
+"""``python -m studies.limit``."""
+
+from .references import main
+
+raise SystemExit(main())

@@ -1,0 +1,5 @@
+"""``python -m studies.reproduce``."""
+
+from .cli import main
+
+raise SystemExit(main())

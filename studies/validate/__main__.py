@@ -1,0 +1,5 @@
+"""``python -m studies.validate``."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,100 @@
+"""PathFollower3D on the full 3D robot (MuJoCo), and the car model it rests on."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import sphere_env  # noqa: F401
+from baselines import LQR, PathFollower3D
+from sphere_env.trajectories import PAPER_CIRCLE, Line
+
+pytest.importorskip("mujoco")
+
+
+def test_heading_turns_at_v_tan_tilt_over_r():
+    """The premise: rolling forward at v on an axle tilted by phi turns the heading at
+    v tan(phi) / R, read off MuJoCo's state (heading, axle tilt, centre velocity)."""
+    dt = 0.05
+    env = gym.make("SphereRoll3D-v1", task=Line((0.0, 0.2)), control_dt=dt, episode_time=8.0)
+    lqr = LQR(dt)
+    obs, info = env.reset(seed=0)
+    headings, predicted = [], []
+    for k in range(env.unwrapped.max_steps):
+        o = obs.copy()
+        if k * dt >= 3.0:  # hold the speed, lean the pendulum sideways: the axle tilts
+            o[0], o[1], o[2], o[3], o[4], o[5] = 0.0, 0.0, -o[6], 0.2 - o[7], 0.1, 0.0
+        obs, *_, info = env.step(lqr.predict(o)[0])
+        speed = np.hypot(*(info["qvel"][:2]))
+        headings.append(info["heading"])
+        predicted.append(speed * np.tan(info["axle_tilt"]) / 0.2)
+    rate = np.gradient(np.unwrap(headings), dt)
+    late = slice(int(5.0 / dt), None)  # a steady turn with the axle tilted by 15-25 deg
+    predicted = np.array(predicted)
+    assert np.min(np.abs(predicted[late])) > 0.2  # it does turn
+    np.testing.assert_allclose(rate[late], predicted[late], rtol=0.05)
+
+
+def _episodes(task, control_dt, seeds, **kw):
+    venv = gym.make_vec(
+        "SphereRoll3D-v1", num_envs=len(seeds), task=task, control_dt=control_dt, **kw
+    )
+    policy = PathFollower3D(control_dt)
+    obs, info = venv.reset(seed=list(seeds))
+    n = len(seeds)
+    state, start = None, np.ones(n, dtype=bool)
+    err, tilt, slip, est = [], [], [], []
+    while True:
+        action, state = policy.predict(obs, state, start)
+        start[:] = False
+        obs, _, term, trunc, info = venv.step(action)
+        err.append(info["tracking_error"])
+        tilt.append(np.abs(info["axle_tilt"]))
+        slip.append(info["slip_speed"])
+        est.append(state[:, 0] - info["axle_tilt"])
+        if np.any(term | trunc):
+            break
+    return {
+        "final": err[-1],
+        "rms": np.sqrt(np.mean(np.square(err), axis=0)),
+        "tilt": np.max(tilt, axis=0),
+        "slip": np.max(slip, axis=0),
+        "estimate_error": np.max(np.abs(est), axis=0),
+        "terminated": term,
+        "warnings": info["mujoco_warnings"],
+    }
+
+
+@pytest.mark.parametrize("control_dt", [0.1, 0.15])
+def test_random_steps_in_every_direction(control_dt):
+    """Steps of 0.1-0.5 m in any direction from rest (sideways ones too): within 5 cm at the
+    end, the axle under 60 deg, no slip, MuJoCo stable; the tilt estimate follows MuJoCo's."""
+    out = _episodes("step", control_dt, range(10))
+    assert np.all(out["final"] < 0.05), out["final"]
+    assert np.all(np.degrees(out["tilt"]) < 60.0)
+    assert np.all(out["slip"] < 1e-3)
+    assert not out["terminated"].any() and np.all(out["warnings"] == 0)
+    assert np.all(np.degrees(out["estimate_error"]) < 8.0)  # integrated at the control period
+
+
+def test_paper_circle_within_2_cm():
+    out = _episodes(PAPER_CIRCLE, 0.1, [0])
+    assert out["rms"][0] < 0.02
+    assert out["slip"][0] < 1e-3
+
+
+def test_state_protocol_and_bad_input():
+    policy = PathFollower3D(0.1)
+    obs = np.zeros((3, 14), dtype=np.float32)
+    obs[:, [9, 11]] = 1.0  # pendulums hanging
+    obs[:, 6] = 0.1  # rolling sideways: the tilt estimate moves
+    action, state = policy.predict(obs)
+    assert action.shape == (3, 2) and state.shape == (3, 3)
+    _, later = policy.predict(obs, state, np.array([False, True, False]))
+    assert later[1, 0] == pytest.approx(state[1, 0])  # restarted: one step from zero again
+    assert later[0, 0] == pytest.approx(3 * state[0, 0])  # trapezoid, at rest before the start
+    single, single_state = policy.predict(obs[0])
+    assert single.shape == (2,) and single_state.shape == (1, 3)
+    with pytest.raises(ValueError, match="state must have shape"):
+        policy.predict(obs, np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="max_tilt"):
+        PathFollower3D(0.1, max_tilt=2.0)

@@ -11,6 +11,14 @@ Optuna database URL (``postgresql://...`` or ``mysql+pymysql://...`` for a clust
 ``sqlite:///tune.db`` for one machine) or a path ending in ``.log``: a journal file, which
 any number of processes can share on one disk or on a network file system.
 
+PostgreSQL goes through psycopg 3, the driver the ``tune`` extra installs: ``postgresql://`` is
+read as ``postgresql+psycopg://`` (the default driver of ``postgresql://`` is psycopg2 in
+SQLAlchemy 2.0 and psycopg 3 from 2.1 on, so the plain URL works with either); a URL naming
+another driver, e.g. ``postgresql+psycopg2://``, is used as it is and needs that driver. Any
+number of workers may start at the same moment against a fresh PostgreSQL database: each
+creates Optuna's tables and joins (or creates) the study while it holds a PostgreSQL advisory
+lock, so the tables and the study are created once, by the first, and the others find them.
+
 Each trial trains with ``agents.train`` (the YAML entry of ``--env`` with the sampled values as
 overrides), evaluates the deterministic policy every ``--eval-freq`` steps on fixed episodes,
 reports the mean evaluation reward (in the env's own units, before the training-only reward
@@ -28,6 +36,8 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +52,16 @@ from .algos import ALGOS
 from .hyperparameters import apply_overrides, load_hyperparams
 from .train import Args, check_args, hyperparams_of, train
 
-__all__ = ["SEARCH_SPACES", "TuneArgs", "best_hyperparams", "make_storage", "main", "run"]
+__all__ = [
+    "SEARCH_SPACES",
+    "TuneArgs",
+    "best_hyperparams",
+    "creation_lock",
+    "database_url",
+    "make_storage",
+    "main",
+    "run",
+]
 
 
 def _ppo_space(trial) -> dict[str, Any]:
@@ -102,16 +121,122 @@ class TuneArgs:
 
 
 def check_storage(storage: str) -> str:
-    if not (storage.endswith(".log") or "://" in storage):
+    """Return ``storage`` if it is a journal file path or a database URL whose driver imports.
+
+    Parameters
+    ----------
+    storage : str
+        A path ending in ``.log`` or an Optuna database URL.
+
+    Returns
+    -------
+    str
+        ``storage``, unchanged.
+
+    Raises
+    ------
+    ValueError
+        If ``storage`` is neither, names an unknown database, or its driver is not installed.
+    """
+    if storage.endswith(".log"):
+        return storage
+    if "://" not in storage:
         raise ValueError(
             "storage must be a database URL (sqlite:///f.db, postgresql://..., mysql://...) "
             f"or a journal file path ending in .log, got {storage!r}"
         )
+    import sqlalchemy
+
+    try:
+        url = sqlalchemy.engine.make_url(database_url(storage))
+        url.get_dialect().import_dbapi()
+    except sqlalchemy.exc.ArgumentError as exc:  # the password is not in the message
+        raise ValueError(f"storage must be a database URL: {exc}") from None
+    except ImportError as exc:
+        raise ValueError(
+            f"storage {url.drivername}:// needs a database driver that is not installed "
+            f"({exc}); pip install 'sphereroll[tune]' installs the one of postgresql://"
+        ) from None
     return storage
 
 
+def database_url(storage: str) -> str:
+    """The SQLAlchemy URL of a database ``storage``: ``postgresql://`` with psycopg 3.
+
+    Parameters
+    ----------
+    storage : str
+        An Optuna database URL.
+
+    Returns
+    -------
+    str
+        ``storage`` with ``postgresql://`` read as ``postgresql+psycopg://``, the driver the
+        ``tune`` extra installs; any other URL, with or without a driver, unchanged.
+    """
+    scheme, sep, rest = storage.partition("://")
+    return f"postgresql+psycopg://{rest}" if sep and scheme == "postgresql" else storage
+
+
+#: The PostgreSQL advisory lock held while a worker creates the tables or joins the study
+#: (one 64-bit key per database: the bytes of ``b"sphrtune"``).
+CREATION_LOCK = int.from_bytes(b"sphrtune", "big")
+
+
+@contextmanager
+def creation_lock(storage: str) -> Iterator[None]:
+    """Hold the PostgreSQL advisory lock ``CREATION_LOCK`` of ``storage``'s database.
+
+    Workers started together against a fresh database would otherwise all create Optuna's
+    tables at once, and all but one fail (``IntegrityError`` on ``pg_type_typname_nsp_index``).
+    The lock is the session's, on a connection of its own that the block closes: the server
+    releases it then, or when the worker dies and its connection drops.
+
+    Parameters
+    ----------
+    storage : str
+        A journal file path or an Optuna database URL; only PostgreSQL is locked, every other
+        storage gets a block without a lock.
+
+    Yields
+    ------
+    None
+        While the lock is held.
+    """
+    if storage.endswith(".log"):
+        yield
+        return
+    import sqlalchemy
+
+    url = sqlalchemy.engine.make_url(database_url(storage))
+    if url.get_backend_name() != "postgresql":
+        yield
+        return
+    # Without a pool, closing the connection ends the session, which releases the lock.
+    engine = sqlalchemy.create_engine(url, poolclass=sqlalchemy.pool.NullPool)
+    try:
+        with engine.connect() as connection:
+            connection.execute(sqlalchemy.text(f"SELECT pg_advisory_lock({CREATION_LOCK})"))
+            yield
+    finally:
+        engine.dispose()
+
+
 def make_storage(storage: str):
-    """An Optuna storage: a journal file for a path ending in ``.log``, else a database URL."""
+    """An Optuna storage: a journal file for a path ending in ``.log``, else a database.
+
+    Parameters
+    ----------
+    storage : str
+        A path ending in ``.log`` (its folder is created) or an Optuna database URL
+        (``postgresql://`` is read as ``postgresql+psycopg://``, see `database_url`).
+
+    Returns
+    -------
+    optuna.storages.BaseStorage
+        A ``JournalStorage`` or an ``RDBStorage``, whose tables exist: on PostgreSQL they are
+        created under `creation_lock`, so any number of workers may call this at once.
+    """
     import optuna
     from optuna.storages.journal import JournalFileBackend, JournalStorage
 
@@ -119,7 +244,8 @@ def make_storage(storage: str):
         path = Path(storage)
         path.parent.mkdir(parents=True, exist_ok=True)
         return JournalStorage(JournalFileBackend(str(path)))
-    return optuna.storages.RDBStorage(storage)
+    with creation_lock(storage):
+        return optuna.storages.RDBStorage(database_url(storage))
 
 
 def _to_yaml_value(value: Any) -> str:
@@ -227,19 +353,23 @@ def run(args: TuneArgs) -> dict[str, Any]:
 
     check_tune_args(args)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        study_name=args.study_name,
-        storage=make_storage(args.storage),
-        load_if_exists=True,
-        direction="maximize",
-        sampler=optuna.samplers.TPESampler(
-            seed=args.sampler_seed, n_startup_trials=args.startup_trials
-        ),
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=args.startup_trials, n_warmup_steps=0),
-    )
-    study.set_user_attr("algo", args.algo)
-    study.set_user_attr("env", args.env)
-    study.set_user_attr("control_dt", args.control_dt)
+    storage = make_storage(args.storage)
+    with creation_lock(args.storage):  # the first worker creates the study, the others join
+        study = optuna.create_study(
+            study_name=args.study_name,
+            storage=storage,
+            load_if_exists=True,
+            direction="maximize",
+            sampler=optuna.samplers.TPESampler(
+                seed=args.sampler_seed, n_startup_trials=args.startup_trials
+            ),
+            pruner=optuna.pruners.MedianPruner(
+                n_startup_trials=args.startup_trials, n_warmup_steps=0
+            ),
+        )
+        study.set_user_attr("algo", args.algo)
+        study.set_user_attr("env", args.env)
+        study.set_user_attr("control_dt", args.control_dt)
     if args.trials:
         study.optimize(
             lambda trial: objective(args, trial),

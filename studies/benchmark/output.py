@@ -13,7 +13,7 @@ from ..common import reports
 from . import seeds
 from .config import CONDITIONS, Config
 from .limits import optimal_markdown, optimal_rows
-from .tables import best_by_family, markdown_table
+from .tables import best_by_family, headline_markdown, markdown_table
 
 
 def write_outputs(
@@ -45,6 +45,7 @@ def write_outputs(
         },
     )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
+    (out / "headline.md").write_text(headline_markdown(summary) + "\n")
     if limits is None:
         limits = optimal_rows(cfg, summary)
     if limits:

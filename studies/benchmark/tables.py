@@ -29,6 +29,37 @@ def best_by_family(summary: list[dict], task: str = "paper_circle") -> list[dict
     return out
 
 
+def headline_markdown(summary: list[dict]) -> str:
+    """The headline: per decoupled env and period with agents, the best classical and the best
+    learned policy on the paper circle (nominal plant), and their ratio."""
+    body = []
+    for e in best_by_family(summary):
+        if (
+            "best_learned" not in e
+            or "best_classical" not in e
+            or e["env"].startswith("SphereRoll3D")
+        ):
+            continue
+        ratio = e["best_learned_rms"] / e["best_classical_rms"]
+        body.append(
+            [
+                e["env"],
+                f"{e['control_dt']:g}",
+                f"{e['best_classical']} {reports.fmt_mm(e['best_classical_rms'])}",
+                f"{e['best_learned']} {reports.fmt_mm(e['best_learned_rms'])}",
+                f"{ratio:.2f}x",
+            ]
+        )
+    header = [
+        "env",
+        "control_dt (s)",
+        "best classical (mm)",
+        "best learned (mm)",
+        "learned / classical",
+    ]
+    return reports.markdown_grid(header, body)
+
+
 def table_rows(summary: list[dict], policies, condition_filter=None):
     """Rows ``(env, dt, task, condition, cells...)`` of mean RMS in mm per policy."""
     cells: dict[tuple, dict] = defaultdict(dict)

@@ -22,6 +22,20 @@ __all__ = ["SphereRoll3DVectorEnv"]
 MIN_SUBSTEPS_FOR_THREADS = 10
 
 
+#: Environment variable: the cores the default ``threads`` may use (default: all of them). A
+#: program that runs several vector envs at once in worker processes sets it per worker.
+THREADS_VARIABLE = "SPHEREROLL_THREADS"
+
+
+def _cores() -> int:
+    value = os.environ.get(THREADS_VARIABLE)
+    if value is None:
+        return os.cpu_count() or 1
+    if not value.isdigit() or int(value) < 1:
+        raise ValueError(f"{THREADS_VARIABLE} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
 class SphereRoll3DVectorEnv(VectorEnv):
     """``num_envs`` SphereRoll3D robots, each with its own ``MjData``, stepped on threads.
 
@@ -43,9 +57,9 @@ class SphereRoll3DVectorEnv(VectorEnv):
     num_envs : int
         Number of robots.
     threads : int, optional
-        Worker threads (default: the CPU count, at most ``num_envs``, when an env step is at
-        least :data:`MIN_SUBSTEPS_FOR_THREADS` MuJoCo steps, else 1); 1 steps in the caller's
-        thread.
+        Worker threads (default: the CPU count, or ``$SPHEREROLL_THREADS``, at most
+        ``num_envs``, when an env step is at least :data:`MIN_SUBSTEPS_FOR_THREADS` MuJoCo
+        steps, else 1); 1 steps in the caller's thread. The results do not depend on it.
     **kwargs
         The arguments of :class:`~sphere_env.robot3d.SphereRoll3DEnv` (``render_mode`` must
         be None).
@@ -64,7 +78,7 @@ class SphereRoll3DVectorEnv(VectorEnv):
         if threads is None:
             # a few MuJoCo steps per env step are too short to pay for waking the threads
             many = first.substeps >= MIN_SUBSTEPS_FOR_THREADS
-            threads = min(os.cpu_count() or 1, n) if many else 1
+            threads = min(_cores(), n) if many else 1
         self.num_envs = n
         self.threads = threads
         self.render_mode = None

@@ -23,7 +23,7 @@ seeds exist, the training-seed study (:mod:`studies.seeds`) in ``seeds.md`` and 
 
 from .cli import main
 from .config import CONDITIONS, ENVS, QUICK, TASKS, Config, check_config
-from .grid import jobs, run, summarize
+from .grid import grid_cells, run, summarize
 
 __all__ = [
     "CONDITIONS",
@@ -32,7 +32,7 @@ __all__ = [
     "TASKS",
     "Config",
     "check_config",
-    "jobs",
+    "grid_cells",
     "main",
     "run",
     "summarize",

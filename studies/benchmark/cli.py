@@ -15,6 +15,7 @@ from typing import Any
 
 from sphere_env.cli import HelpFormatter
 
+from ..common.parallel import add_arguments, check_jobs
 from .config import ENVS, POLICIES, QUICK, TASKS, Config, check_config
 from .grid import run, run_seed_study
 from .limits import optimal_rows
@@ -43,9 +44,11 @@ def main(argv: list[str] | None = None) -> int:
         "--policy",
         action="append",
         default=[],
-        metavar="NAME=MODULE:FUNCTION",
-        help="benchmark your own policy too: FUNCTION(env_id, control_dt) returns it (repeatable)",
+        metavar="[NAME=]MODULE:FUNCTION",
+        help="benchmark your own policy too: FUNCTION(env_id, control_dt) returns it; the row is "
+        "NAME, or MODULE:FUNCTION without one (repeatable)",
     )
+    add_arguments(parser)
     parser.add_argument(
         "--seed-episodes", type=int, help="episodes per task of the training-seed study (0: none)"
     )
@@ -73,8 +76,10 @@ def main(argv: list[str] | None = None) -> int:
     custom = []
     for item in ns.policy:
         name, sep, spec = item.partition("=")
-        if not (sep and name):
-            parser.error(f"--policy must be NAME=MODULE:FUNCTION, got {item!r}")
+        if not sep:  # MODULE:FUNCTION names its own row
+            name, spec = item, item
+        if not (name and ":" in spec):
+            parser.error(f"--policy must be [NAME=]MODULE:FUNCTION, got {item!r}")
         custom.append((name, spec))
     if custom:
         if os.getcwd() not in sys.path:  # the console script does not add it, python -m does
@@ -84,16 +89,21 @@ def main(argv: list[str] | None = None) -> int:
     cfg = dataclasses.replace(cfg, **changes)
     try:
         check_config(cfg)
+        check_jobs(ns.jobs)
     except ValueError as exc:
         parser.error(str(exc))
     start = time.time()
-    rows, summary, traces = run(cfg, progress=not ns.no_progress)
+    parallel = {"jobs": ns.jobs, "scheduler": ns.scheduler}
+    try:
+        rows, summary, traces = run(cfg, progress=not ns.no_progress, **parallel)
+    except OSError as exc:  # no scheduler at that address
+        parser.error(f"scheduler {ns.scheduler!r} cannot be reached: {exc}")
     if not rows:
         parser.error(
             f"policies {list(cfg.policies)} have no version for envs {list(cfg.envs)} at control "
             f"periods {list(cfg.control_dts)} s (e.g. the shipped agents exist at 0.1 and 0.15 s)"
         )
-    seed_study = run_seed_study(cfg)
+    seed_study = run_seed_study(cfg, **parallel)
     wall = time.time() - start
     print_tables(summary, cfg.policies)
     limits = optimal_rows(cfg, summary)

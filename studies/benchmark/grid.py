@@ -12,12 +12,13 @@ import sphere_env  # noqa: F401  (registers the ids)
 from agents import available
 
 from ..common.episodes import episode_metrics, run_episodes
+from ..common.parallel import run_map
 from ..common.policies import make_policy
 from . import seeds
 from .config import CONDITIONS, Config, check_config
 
 
-def jobs(cfg: Config) -> list[tuple]:
+def grid_cells(cfg: Config) -> list[tuple]:
     """``(env_id, control_dt, task, condition)`` of every run group."""
     out = []
     for env_id in cfg.envs:
@@ -36,36 +37,53 @@ def jobs(cfg: Config) -> list[tuple]:
     return out
 
 
-def run(cfg: Config, progress: bool = True) -> tuple[list[dict], list[dict], dict]:
-    """Run the benchmark; returns ``(rows, summary, traces)`` (traces feed the plots)."""
-    check_config(cfg)
-    from tqdm.auto import tqdm
+def run_group(cfg: Config, cell: tuple, name: str) -> tuple[list[dict], dict | None]:
+    """One policy on one cell, an episode per seed: its rows, and its first episode where the
+    cell is the nominal paper circle (for the plots)."""
+    env_id, dt, task, cond = cell
+    policy = make_policy(name, env_id, dt, pretrained_dir=cfg.pretrained_dir, custom=cfg.custom)
+    if policy is None:
+        return [], None
+    records = run_episodes(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
+    rows = []
+    for seed, rec in zip(cfg.seeds, records, strict=True):
+        row = {
+            "env": env_id,
+            "control_dt": dt,
+            "task": task,
+            "condition": cond,
+            "policy": name,
+            "seed": int(seed),
+        }
+        row.update(episode_metrics(rec, task))
+        rows.append(row)
+    trace = records[0] if cond == "nominal" and task == "paper_circle" else None
+    return rows, trace
 
-    work = [(job, name) for job in jobs(cfg) for name in cfg.policies]
+
+def run(
+    cfg: Config, progress: bool = True, jobs: int | None = 1, scheduler: str | None = None
+) -> tuple[list[dict], list[dict], dict]:
+    """Run the benchmark; returns ``(rows, summary, traces)`` (traces feed the plots).
+
+    ``jobs`` worker processes (None: every core) or the Dask cluster at ``scheduler`` run the
+    groups (:func:`studies.common.parallel.run_map`); the results do not depend on either.
+    """
+    check_config(cfg)
+    work = [(cfg, cell, name) for cell in grid_cells(cfg) for name in cfg.policies]
+    results = run_map(run_group, work, jobs, scheduler, progress, "benchmark")
     rows: list[dict] = []
     traces: dict = {}
-    for (env_id, dt, task, cond), name in tqdm(work, desc="benchmark", disable=not progress):
-        policy = make_policy(name, env_id, dt, pretrained_dir=cfg.pretrained_dir, custom=cfg.custom)
-        if policy is None:
-            continue
-        records = run_episodes(env_id, dt, task, cfg.seeds, policy, CONDITIONS[cond])
-        for seed, rec in zip(cfg.seeds, records, strict=True):
-            row = {
-                "env": env_id,
-                "control_dt": dt,
-                "task": task,
-                "condition": cond,
-                "policy": name,
-                "seed": int(seed),
-            }
-            row.update(episode_metrics(rec, task))
-            rows.append(row)
-        if cond == "nominal" and task == "paper_circle":
-            traces[(env_id, dt, name)] = records[0]
+    for (_, (env_id, dt, _task, _cond), name), (group_rows, trace) in zip(
+        work, results, strict=True
+    ):
+        rows += group_rows
+        if trace is not None:
+            traces[(env_id, dt, name)] = trace
     return rows, summarize(rows), traces
 
 
-def run_seed_study(cfg: Config) -> tuple[list[dict], list[dict]]:
+def run_seed_study(cfg: Config, jobs: int | None = 1, scheduler: str | None = None):
     """The training-seed study (:mod:`studies.seeds`) of the learned policies in ``cfg``."""
     if not cfg.seed_episodes:
         return [], []
@@ -76,7 +94,9 @@ def run_seed_study(cfg: Config) -> tuple[list[dict], list[dict]]:
         and env_id in cfg.envs
         and any(math.isclose(dt, c, rel_tol=1e-9) for c in cfg.control_dts)
     ]
-    rows, found = seeds.run(combos, cfg.tasks, cfg.seed_episodes, cfg.pretrained_dir)
+    rows, found = seeds.run(
+        combos, cfg.tasks, cfg.seed_episodes, cfg.pretrained_dir, jobs=jobs, scheduler=scheduler
+    )
     return rows, seeds.summarize(rows, found)
 
 

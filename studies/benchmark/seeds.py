@@ -29,6 +29,7 @@ from scipy import stats
 from agents.shipped import training_seeds
 
 from ..common.episodes import episode_metrics, run_episodes
+from ..common.parallel import run_map
 from ..common.policies import make_policy
 from ..common.reports import fmt_mm, markdown_grid
 
@@ -63,15 +64,37 @@ def _episode_seeds(task: str, episodes: int) -> list[int]:
     return [0] if task == "paper_circle" else list(range(episodes))
 
 
+def episode_rows(env_id, dt, task, seeds, name, train_seed, policy) -> list[dict]:
+    """The rows of one agent (or reference) on one task, an episode per evaluation seed."""
+    rows = []
+    records = run_episodes(env_id, dt, task, seeds, policy)
+    for seed, rec in zip(seeds, records, strict=True):
+        metrics = episode_metrics(rec, task)
+        rows.append(
+            {
+                "env": env_id,
+                "control_dt": dt,
+                "task": task,
+                "policy": name,
+                "training_seed": train_seed,
+                "seed": seed,
+                "rms_error": metrics["rms_error"],
+                "max_error": metrics["max_error"],
+                "failed": metrics["failed"],
+            }
+        )
+    return rows
+
+
 def run(
-    combos, tasks, episodes: int = 10, pretrained_dir=None
+    combos, tasks, episodes: int = 10, pretrained_dir=None, jobs=1, scheduler=None
 ) -> tuple[list[dict], dict[tuple, list[int]]]:
     """Rows (one per agent or reference, task and episode) and the training seeds found.
 
     ``combos``: ``(algo, env_id, control_dt)`` to study; those with fewer than two training
-    seeds are skipped.
+    seeds are skipped. ``jobs`` and ``scheduler`` as in :func:`studies.common.parallel.run_map`.
     """
-    rows: list[dict] = []
+    work = []
     found: dict[tuple, list[int]] = {}
     referenced: set[tuple] = set()  # (env, period) whose references already ran
     for algo, env_id, dt in combos:
@@ -86,23 +109,9 @@ def run(
         for task in tasks:
             seeds = _episode_seeds(task, episodes)
             for name, train_seed, policy in players:
-                records = run_episodes(env_id, dt, task, seeds, policy)
-                for seed, rec in zip(seeds, records, strict=True):
-                    metrics = episode_metrics(rec, task)
-                    rows.append(
-                        {
-                            "env": env_id,
-                            "control_dt": dt,
-                            "task": task,
-                            "policy": name,
-                            "training_seed": train_seed,
-                            "seed": seed,
-                            "rms_error": metrics["rms_error"],
-                            "max_error": metrics["max_error"],
-                            "failed": metrics["failed"],
-                        }
-                    )
-    return rows, found
+                work.append((env_id, dt, task, seeds, name, train_seed, policy))
+    results = run_map(episode_rows, work, jobs, scheduler)
+    return [row for rows in results for row in rows], found
 
 
 def summarize(rows: list[dict], found: dict[tuple, list[int]]) -> list[dict]:

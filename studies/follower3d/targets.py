@@ -31,6 +31,7 @@ from sphere_env.cli import HelpFormatter
 
 from ..common import reports
 from ..common.episodes import run_vector, task_argument
+from ..common.parallel import add_arguments, check_jobs, run_map
 from ..common.policies import make_policy
 
 ENV_ID = "SphereRoll3D-v1"
@@ -106,24 +107,30 @@ def meets_targets(row: dict, task: str) -> bool:
     )
 
 
-def run(policies, control_dts, robots, seeds, pretrained_dir=None) -> list[dict]:
-    rows = []
-    for name in policies:
-        for dt in control_dts:
-            for robot in robots:
-                params = ROBOTS[robot]
-                policy = make_policy(name, ENV_ID, dt, params, pretrained_dir=pretrained_dir)
-                if policy is None:
-                    continue
-                for task in TASKS:
-                    batch = run_batch(
-                        policy, task, dt, [0] if task == "paper_circle" else seeds, params
-                    )
-                    for row in batch:
-                        rows.append(
-                            {"policy": name, "control_dt": dt, "robot": robot, "task": task, **row}
-                        )
-    return rows
+def run_cell(name, dt, robot, task, seeds, pretrained_dir=None) -> list[dict]:
+    """One policy, control period, robot and task: a row per episode (none where the policy
+    has no version for them)."""
+    params = ROBOTS[robot]
+    policy = make_policy(name, ENV_ID, dt, params, pretrained_dir=pretrained_dir)
+    if policy is None:
+        return []
+    batch = run_batch(policy, task, dt, [0] if task == "paper_circle" else seeds, params)
+    return [{"policy": name, "control_dt": dt, "robot": robot, "task": task, **r} for r in batch]
+
+
+def run(
+    policies, control_dts, robots, seeds, pretrained_dir=None, jobs=1, scheduler=None
+) -> list[dict]:
+    """Every cell (:func:`run_cell`), on ``jobs`` processes or a Dask cluster
+    (:func:`studies.common.parallel.run_map`)."""
+    work = [
+        (name, dt, robot, task, list(seeds), pretrained_dir)
+        for name in policies
+        for dt in control_dts
+        for robot in robots
+        for task in TASKS
+    ]
+    return [row for rows in run_map(run_cell, work, jobs, scheduler) for row in rows]
 
 
 def summary_table(rows: list[dict]) -> str:
@@ -164,6 +171,7 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--seeds", nargs="+", type=int, default=list(range(10)))
     parser.add_argument("--pretrained-dir", default=None, help="directory of agents")
+    add_arguments(parser)
     ns = parser.parse_args(argv)
     for policy in ns.policies:
         if policy not in POLICIES:
@@ -171,7 +179,22 @@ def main(argv=None) -> int:
     for robot in ns.robots:
         if robot not in ROBOTS:
             parser.error(f"robots must be drawn from {list(ROBOTS)}, got {robot!r}")
-    rows = run(ns.policies, ns.control_dts, ns.robots, ns.seeds, ns.pretrained_dir)
+    try:
+        check_jobs(ns.jobs)
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        rows = run(
+            ns.policies,
+            ns.control_dts,
+            ns.robots,
+            ns.seeds,
+            ns.pretrained_dir,
+            jobs=ns.jobs,
+            scheduler=ns.scheduler,
+        )
+    except OSError as exc:  # no scheduler at that address
+        parser.error(f"scheduler {ns.scheduler!r} cannot be reached: {exc}")
     out = Path(ns.out)
     out.mkdir(parents=True, exist_ok=True)
     reports.write_csv(out / "runs.csv", rows)

@@ -32,6 +32,7 @@ from sphere_env.cli import HelpFormatter
 
 from ..common import reports
 from ..common.episodes import task_argument
+from ..common.parallel import add_arguments, check_jobs, run_map
 
 __all__ = ["DATA_FILE", "ENVS", "CONTROL_DTS", "TASKS", "SEEDS", "compute", "load", "lookup"]
 
@@ -53,41 +54,45 @@ def episodes(envs=ENVS, control_dts=CONTROL_DTS, tasks=TASKS, seeds=SEEDS) -> li
     ]
 
 
-def compute(jobs, progress: bool = True) -> list[dict[str, Any]]:
-    """Solve every ``(env_id, control_dt, task, seed)``; rows without wall-clock fields."""
-    rows = []
-    for env_id, dt, task, seed in jobs:
-        start = time.perf_counter()
-        env = gym.make(env_id, task=task_argument(task), control_dt=dt)
-        episode_time = env.unwrapped.episode_time
-        env.close()
-        res = optimal_tracking(env_id, task_argument(task), dt, episode_time, seed=seed)
-        row = {
-            "env": env_id,
-            "control_dt": dt,
-            "task": task,
-            "seed": seed,
-            "episode_time": episode_time,
-            "rms_error": res["rms"],
-            "max_error": res["max_error"],
-            "warm_start": res["warm_start"],
-            "policy_rms": res["policy_rms"],
-            "status": res["status"],
-        }
-        if task == "paper_circle":
-            row["position"] = res["position"].round(9).tolist()
-            row["reference"] = res["reference"].round(9).tolist()
-            row["torque"] = res["torque"].round(9).tolist()
-        rows.append(row)
-        if progress:
-            print(
-                f"{env_id} {dt:g} s {task} seed {seed}: {1000 * res['rms']:.2f} mm "
-                f"(best policy {1000 * res['warm_start_rms']:.2f} mm; kept starts "
-                f"{'/'.join(res['warm_start'])}), "
-                f"{time.perf_counter() - start:.0f} s",
-                flush=True,
-            )
-    return rows
+def solve(env_id: str, dt: float, task: str, seed: int, progress: bool = True) -> dict:
+    """The optimal tracking of one episode, as a row without wall-clock fields."""
+    start = time.perf_counter()
+    env = gym.make(env_id, task=task_argument(task), control_dt=dt)
+    episode_time = env.unwrapped.episode_time
+    env.close()
+    res = optimal_tracking(env_id, task_argument(task), dt, episode_time, seed=seed)
+    row = {
+        "env": env_id,
+        "control_dt": dt,
+        "task": task,
+        "seed": seed,
+        "episode_time": episode_time,
+        "rms_error": res["rms"],
+        "max_error": res["max_error"],
+        "warm_start": res["warm_start"],
+        "policy_rms": res["policy_rms"],
+        "status": res["status"],
+    }
+    if task == "paper_circle":
+        row["position"] = res["position"].round(9).tolist()
+        row["reference"] = res["reference"].round(9).tolist()
+        row["torque"] = res["torque"].round(9).tolist()
+    if progress:
+        print(
+            f"{env_id} {dt:g} s {task} seed {seed}: {1000 * res['rms']:.2f} mm "
+            f"(best policy {1000 * res['warm_start_rms']:.2f} mm; kept starts "
+            f"{'/'.join(res['warm_start'])}), "
+            f"{time.perf_counter() - start:.0f} s",
+            flush=True,
+        )
+    return row
+
+
+def compute(episodes, progress: bool = True, jobs=1, scheduler=None) -> list[dict[str, Any]]:
+    """Solve every ``(env_id, control_dt, task, seed)`` (:func:`solve`), on ``jobs`` processes
+    or a Dask cluster (:func:`studies.common.parallel.run_map`)."""
+    work = [(*episode, progress) for episode in episodes]
+    return run_map(solve, work, jobs, scheduler)
 
 
 def load(path: str | Path | None = None) -> list[dict[str, Any]]:
@@ -142,12 +147,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS, help="tasks")
     parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS), help="step seeds")
+    add_arguments(parser)
     ns = parser.parse_args(argv)
     for dt in ns.control_dts:
         if not 0.01 <= dt <= 1.0:
             parser.error(f"control_dts must be in [0.01, 1] s, got {dt!r}")
-    jobs = episodes(ns.envs, ns.control_dts, ns.tasks, ns.seeds)
-    rows = compute(jobs)
+    try:
+        check_jobs(ns.jobs)
+    except ValueError as exc:
+        parser.error(str(exc))
+    todo = episodes(ns.envs, ns.control_dts, ns.tasks, ns.seeds)
+    try:
+        rows = compute(todo, jobs=ns.jobs, scheduler=ns.scheduler)
+    except OSError as exc:  # no scheduler at that address
+        parser.error(f"scheduler {ns.scheduler!r} cannot be reached: {exc}")
     out = Path(ns.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "optimal.json").write_text(json.dumps({"rows": rows}) + "\n")

@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from sphere_env.cli import HelpFormatter
 
 from ..common import reports
+from ..common.parallel import add_arguments, check_jobs, run_map
 from .controllers import controller_study
 from .open_loop import decoupling_study, straight_line_study, turning_radius_study
 from .report import (
@@ -56,9 +57,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--time", type=float, default=3.0, help="duration of the decoupling runs, s"
     )
+    add_arguments(parser)
     args = parser.parse_args(argv)
     if not (math.isfinite(args.time) and 0.0 < args.time <= 60.0):
         parser.error(f"--time must be in (0, 60] s, got {args.time}")
+    try:
+        check_jobs(args.jobs)
+    except ValueError as exc:
+        parser.error(str(exc))
     os.makedirs(args.out, exist_ok=True)
 
     # A run-away controller can make MuJoCo warn "the simulation is unstable" (the env then
@@ -70,15 +76,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     mujoco.set_mju_user_warning(notices.append)
     try:
         return _study(args)
+    except OSError as exc:  # no scheduler at that address
+        parser.error(f"scheduler {args.scheduler!r} cannot be reached: {exc}")
     finally:
         mujoco.set_mju_user_warning(previous)
 
 
+PIECES = ("straight_line", "decoupling", "turning_radius", "controllers")
+
+
+def run_piece(name: str, seconds: float):
+    """One of the four studies (the decoupling sweep runs for ``seconds``)."""
+    if name == "straight_line":
+        return straight_line_study()
+    if name == "decoupling":
+        return decoupling_study(seconds=seconds)
+    if name == "turning_radius":
+        return turning_radius_study()
+    return controller_study()
+
+
 def _study(args) -> int:
-    straight = straight_line_study()
-    decoupling, paths = decoupling_study(seconds=args.time)
-    turning = turning_radius_study()
-    controllers = controller_study()
+    work = [(name, args.time) for name in PIECES]
+    straight, (decoupling, paths), turning, controllers = run_map(
+        run_piece, work, args.jobs, args.scheduler
+    )
     for name, rows in (
         ("straight_line", straight),
         ("decoupling", decoupling),

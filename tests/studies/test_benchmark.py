@@ -225,3 +225,55 @@ def test_benchmarking_ones_own_policy(tmp_path, monkeypatch, capsys):
         with pytest.raises(SystemExit):
             bm.main(["--quick", "--policy", bad, "--out", str(tmp_path / "bad")])
         assert message in capsys.readouterr().err
+
+
+GRID = ["--envs", "SphereRoll-v1", "SphereRoll3D-v1", "--control-dts", "0.1", "--tasks", "step",
+        "paper_circle", "--policies", "LQR", "PPO", "--seeds", "0", "1", "--no-plots",
+        "--no-progress", "--seed-episodes", "0", "--no-robustness"]  # fmt: skip
+
+
+def _grid(tmp_path, name, *extra):
+    out = tmp_path / name
+    bm.main([*GRID, "--out", str(out), *extra])
+    return (out / "results.csv").read_bytes()
+
+
+@pytest.mark.slow
+def test_jobs_give_the_same_file_as_one_process(tmp_path):
+    """Decoupled and 3D envs on two worker processes: results.csv byte for byte that of one."""
+    pytest.importorskip("mujoco")
+    one = _grid(tmp_path, "one", "--jobs", "1")
+    assert b"SphereRoll3D-v1" in one and b"SphereRoll-v1" in one
+    assert _grid(tmp_path, "two", "--jobs", "2") == one
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_same_file(tmp_path):
+    """A distributed.LocalCluster with two worker processes, through --scheduler."""
+    pytest.importorskip("mujoco")
+    distributed = pytest.importorskip("distributed")
+    one = _grid(tmp_path, "one", "--jobs", "1")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        assert _grid(tmp_path, "dask", "--scheduler", cluster.scheduler_address) == one
+
+
+def test_a_policy_given_as_module_and_factory_names_its_row(tmp_path, monkeypatch):
+    (tmp_path / "mypolicy.py").write_text(
+        "from baselines import LQR\n\ndef make(env_id, control_dt):\n    return LQR(control_dt)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "out"
+    bm.main(["--envs", "SphereRoll-v1", "--control-dts", "0.1", "--tasks", "step",
+             "--policies", "LQR", "--policy", "mypolicy:make", "--seeds", "0", "--no-plots",
+             "--no-robustness", "--no-progress", "--seed-episodes", "0", "--jobs", "1",
+             "--out", str(out)])  # fmt: skip
+    with open(out / "results.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    rms = {r["policy"]: r["rms_error"] for r in rows}
+    assert set(rms) == {"LQR", "mypolicy:make"} and rms["mypolicy:make"] == rms["LQR"]
+    for bad in ("mypolicy", "=mypolicy:make", "--jobs=0"):
+        with pytest.raises(SystemExit):
+            flag = [] if bad.startswith("--") else ["--policy"]
+            bm.main(["--quick", *flag, bad, "--out", str(tmp_path / "bad")])

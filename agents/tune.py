@@ -46,8 +46,8 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sphere_env.checks import choice
-from sphere_env.cli import HelpFormatter
 
+from . import cli
 from .algos import ALGOS
 from .hyperparameters import apply_overrides, load_hyperparams
 from .train import Args, check_args, hyperparams_of, train
@@ -101,23 +101,34 @@ SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space}
 class TuneArgs:
     """Command-line arguments of ``python -m agents.tune``."""
 
-    algo: str
-    env: str = "SphereRoll-v1"
-    control_dt: float = 0.1
-    task: str = "mixed"
-    trials: int = 10
-    timesteps: int = 200_000
-    storage: str = "runs/tune/study.log"
-    study_name: str = "sphereroll"
-    out: str = "runs/tune"
-    eval_freq: int | None = None
-    eval_episodes: int = 12
-    n_envs: int | None = None
-    seed: int = 0
-    sampler_seed: int | None = None
-    startup_trials: int = 5
-    hyperparams: list[str] = field(default_factory=list)
-    best_file: str | None = None
+    algo: str = field(metadata={"help": f"one of {ALGOS}"})
+    env: str = field(
+        default="SphereRoll-v1", metadata={"help": "env id (an entry of the algorithm's YAML file)"}
+    )
+    control_dt: float = field(default=0.1, metadata={"help": "control period, s"})
+    task: str = field(default="mixed", metadata={"help": "training task"})
+    trials: int = field(default=10, metadata={"help": "trials this worker runs (0: export only)"})
+    timesteps: int = field(default=200_000, metadata={"help": "env steps per trial"})
+    storage: str = field(
+        default="runs/tune/study.log",
+        metadata={"help": "database URL, or a journal file path ending .log"},
+    )
+    study_name: str = field(default="sphereroll", metadata={"help": "study shared by all workers"})
+    out: str = field(
+        default="runs/tune", metadata={"help": "run folders go to OUT/STUDY_NAME/trial_NNNN"}
+    )
+    eval_freq: int | None = field(
+        default=None, metadata={"help": "steps between evaluations (timesteps/5)"}
+    )
+    eval_episodes: int = field(default=12, metadata={"help": "episodes per evaluation"})
+    n_envs: int | None = field(default=None, metadata={"help": "override n_envs of the YAML"})
+    seed: int = field(default=0, metadata={"help": "training seed of every trial"})
+    sampler_seed: int | None = field(default=None, metadata={"help": "TPE sampler seed (random)"})
+    startup_trials: int = field(default=5, metadata={"help": "random trials first"})
+    hyperparams: list[str] = field(default_factory=list, metadata={"help": "fixed overrides"})
+    best_file: str | None = field(
+        default=None, metadata={"help": "best-parameter YAML (OUT/STUDY/best_ALGO.yml)"}
+    )
 
 
 def check_storage(storage: str) -> str:
@@ -401,31 +412,8 @@ def run(args: TuneArgs) -> dict[str, Any]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m agents.tune",
-        description=__doc__.split("\n\n")[0],
-        formatter_class=HelpFormatter,
-    )
-    d = TuneArgs(algo="ppo")
-    add = parser.add_argument
-    add("--algo", required=True, help=f"one of {ALGOS}")
-    add("--env", default=d.env, help="env id (an entry of the algorithm's YAML file)")
-    add("--control-dt", type=float, default=d.control_dt, help="control period, s")
-    add("--task", default=d.task, help="training task")
-    add("--trials", type=int, default=d.trials, help="trials this worker runs (0: export only)")
-    add("--timesteps", type=int, default=d.timesteps, help="env steps per trial")
-    add("--storage", default=d.storage, help="database URL, or a journal file path ending .log")
-    add("--study-name", default=d.study_name, help="study shared by all workers")
-    add("--out", default=d.out, help="run folders go to OUT/STUDY_NAME/trial_NNNN")
-    add("--eval-freq", type=int, default=None, help="steps between evaluations (timesteps/5)")
-    add("--eval-episodes", type=int, default=d.eval_episodes, help="episodes per evaluation")
-    add("--n-envs", type=int, default=None, help="override n_envs of the YAML")
-    add("--seed", type=int, default=d.seed, help="training seed of every trial")
-    add("--sampler-seed", type=int, default=None, help="TPE sampler seed (random)")
-    add("--startup-trials", type=int, default=d.startup_trials, help="random trials first")
-    add("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="fixed overrides")
-    add("--best-file", default=None, help="best-parameter YAML (OUT/STUDY/best_ALGO.yml)")
-    return parser
+    """The parser of ``python -m agents.tune``: one ``--flag`` per field of :class:`TuneArgs`."""
+    return cli.build_parser(TuneArgs, "python -m agents.tune", __doc__.split("\n\n")[0])
 
 
 def main(argv: list[str] | None = None) -> int:

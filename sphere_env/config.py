@@ -62,6 +62,10 @@ def _default_episode_time(task) -> float:
 class EnvConfig:
     """Task, timing, plant and reward settings of a SphereRoll env, validated on construction.
 
+    Every field holds its canonical form after construction (``params`` a ``SphereParams``,
+    ``episode_time`` a float, ``disturbance_torque`` a tuple of floats). A bad value raises
+    ``ValueError`` naming it.
+
     Parameters
     ----------
     task : {"step", "line", "circle"} or callable
@@ -93,10 +97,6 @@ class EnvConfig:
         Physics steps per control step.
     max_steps : int
         Control steps per episode.
-
-    Every field holds its canonical form after construction (``params`` a
-    :class:`SphereParams`, ``episode_time`` a float, ``disturbance_torque`` a tuple of floats).
-    A bad value raises ``ValueError`` naming it.
     """
 
     task: str | Callable = "step"

@@ -91,8 +91,8 @@ class AxisModel:
             n_h = sigma b s (d (dq1 - dq2)^2 + mp g l c)  (h = n_h / det = [M^-1 V]_1)
 
         Printed model: ``a = (2 d + b c) / det M``; rolling model: ``a = (d - b c) / det M``
-        (docs/model.md, "Control: the system is underactuated"). ``pend_rate = d(q2 - q1)/dt``
-        (only its square enters).
+        (docs/background/model.md, "Control: the system is underactuated").
+        ``pend_rate = d(q2 - q1)/dt`` (only its square enters).
         """
         det = self._ad - self._b2 * (c * c)
         n_a = self._na0 + self._sb * c

@@ -10,8 +10,9 @@ done -- and what this class does -- is to linearize the *rolling* coordinate exa
 
 so that, with a matching model and no saturation, the rolling-angle error ``e = q1_d - q1`` obeys
 ``e'' + Kv e' + Kp e = 0`` (42). The pendulum is left as internal dynamics: stable (undamped) in
-the paper's printed model, **unstable** in the corrected rolling model (docs/model.md, "Control: the
-system is underactuated"), where this controller therefore runs away.
+the paper's printed model, **unstable** in the corrected rolling model
+(docs/background/model.md, "Control: the system is underactuated"), where this controller
+therefore runs away.
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Discrete-time LQR per decoupled axis, for the corrected rolling model (SphereRoll-v1).
 
 The paper's computed-torque law linearizes the rolling coordinate and leaves the pendulum as
-internal dynamics, which are unstable in the corrected model (``docs/model.md``, "Control: the
-system is underactuated"): it runs away there. A full-state linear controller stabilizes both
-bodies. Each axis (``q1`` rolling angle, ``q2`` pendulum angle relative to the shell) is
-linearized about the hanging pendulum at rest (eqs. 31-32 with ``sin(q2 - q1) ~ q2 - q1``,
+internal dynamics, which are unstable in the corrected model (``docs/background/model.md``,
+"Control: the system is underactuated"): it runs away there. A full-state linear controller
+stabilizes both bodies. Each axis (``q1`` rolling angle, ``q2`` pendulum angle relative to the
+shell) is linearized about the hanging pendulum at rest (eqs. 31-32 with ``sin(q2 - q1) ~ q2 - q1``,
 ``cos ~ 1``, the velocity-squared term dropped)::
 
     M0 dd q + G q = B tau,   M0 = M(c = 1),   G = mp g l [[1, -1], [-1, 1]],   B = (kappa, 1)

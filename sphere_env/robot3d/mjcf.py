@@ -22,7 +22,7 @@ from ..params import SphereParams, as_params
 
 __all__ = ["CONTACT", "PENDULUM_AXIAL_INERTIA_RATIO", "build_mjcf", "build_model"]
 
-#: Contact and solver settings that give rolling without slip (``docs/model.md``).
+#: Contact and solver settings that give rolling without slip (``docs/background/model.md``).
 CONTACT = {
     "condim": 3,
     "friction": 1.0,

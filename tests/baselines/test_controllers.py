@@ -157,8 +157,8 @@ def test_singular_pendulum_gives_a_continuous_bounded_torque():
 
 
 def test_paper_controllers_run_away_on_the_corrected_model():
-    """docs/model.md: on v1 the linearized theta is exact but the pendulum's internal dynamics
-    (d - b) dd delta = -mp g l delta are unstable (d - b < 0), so PD and fuzzy diverge."""
+    """docs/background/model.md: on v1 the linearized theta is exact but the pendulum's internal
+    dynamics (d - b) dd delta = -mp g l delta are unstable (d - b < 0), so PD and fuzzy diverge."""
     m = AxisModel(None, "rolling")
     assert m.d - m.b < 0  # unstable zero dynamics
     singular = math.acos(m.d / m.b)  # 60 deg: a = (d - b c) / det M = 0
@@ -221,7 +221,7 @@ def test_linearized_zeros_explain_the_internal_dynamics():
 def test_linearized_rolling_model_has_the_documented_eigenvalues():
     a_c, _, _ = AxisModel(None, "rolling").linearized()
     eig = np.sort_complex(np.linalg.eigvals(a_c))
-    np.testing.assert_allclose(np.abs(eig.imag).max(), 11.17, atol=0.01)  # docs/model.md
+    np.testing.assert_allclose(np.abs(eig.imag).max(), 11.17, atol=0.01)  # docs/background/model.md
     np.testing.assert_allclose(eig.real, 0.0, atol=1e-6)  # a double zero (free rolling)
     assert np.sum(np.abs(eig) < 1e-6) == 2
 

@@ -20,7 +20,7 @@ OUTPUT_RANGE = 2.0  # the output universe [-1, 1]
 
 
 def test_table_ii_is_the_standard_pd_rule_base():
-    # docs/model.md: with the sets indexed -3..3 the output is clip(i + j, -3, 3).
+    # docs/background/model.md: with the sets indexed -3..3 the output is clip(i + j, -3, 3).
     idx = np.arange(7) - 3
     expected = np.clip(idx[:, None] + idx[None, :], -3, 3) + 3
     np.testing.assert_array_equal(rule_table(), expected)

@@ -143,7 +143,9 @@ def test_matches_symbolic_derivation(model):
 
 
 def test_rolling_model_locked_pendulum_inertia():
-    """Pendulum locked hanging: inertia about the contact point is A + d - 2b (docs/model.md)."""
+    """Pendulum locked hanging: inertia about the contact point is A + d - 2b.
+
+    See docs/background/model.md."""
     p = SphereParams()
     mass = mass_matrix(np.zeros(4), p, "rolling")
     # alpha is measured relative to the shell: locked means dalpha = 0, so Ek = 1/2 M11 dtheta^2

@@ -337,7 +337,7 @@ def test_radius_of_curvature_eq39():
     np.testing.assert_allclose(e[2] / e[0], 9.0)  # quadratic in the rolling speed
     # eq. (39) solves the torque balance of eqs. (35), (38) with phi = 0 and Omega = R dtheta / e;
     # the gyroscopic term enters (39) as +Is Omega dtheta (the sign printed just before (39) is
-    # the opposite one; (39) and docs/model.md agree on this form)
+    # the opposite one; (39) and docs/background/model.md agree on this form)
     beta, td = 0.4, 2.0
     ms, mp, r, length, g, i_s = 3.0, 2.0, 0.2, 0.075, 9.81, p.sphere_inertia
     ee = sphere_env.radius_of_curvature(td, beta)

@@ -53,6 +53,10 @@ validation:
     unrecognized_links: warn
     anchors: warn
 
+# Sphinx roles in the docstrings (:class:`X`) shown as plain code
+hooks:
+  - scripts/mkdocs_hooks.py
+
 markdown_extensions:
   - admonition
   - attr_list

@@ -128,3 +128,23 @@ def test_mkdocs_build_is_strict_clean(tmp_path):
     assert 'id="baselines.PathFollower3D"' in api and 'id="baselines.optimal_tracking"' in api
     assert 'id="sphere_env.EnvConfig"' in (tmp_path / "api/sphere_env/index.html").read_text()
     assert 'id="agents.load_pretrained"' in (tmp_path / "api/agents/index.html").read_text()
+
+
+def _table_rows(text: str) -> list[tuple[str, ...]]:
+    rows = []
+    for line in text.splitlines():
+        line = line.strip()
+        if line.startswith("|") and not set(line) <= set("|-: "):
+            cells = line.strip("|").split("|")
+            rows.append(tuple(cell.strip().replace("``", "`") for cell in cells))
+    return rows
+
+
+def test_observation_table_matches_the_env_docstring():
+    import sphere_env
+
+    doc = sphere_env.SphereRollEnv.__doc__
+    doc_table = doc[doc.index("## Observation Space") : doc.index("## Rewards")]
+    page = (ROOT / "docs/guide/environments.md").read_text()
+    page_table = page[page.index("## Observation") : page.index("**Action**")]
+    assert _table_rows(page_table) == _table_rows(doc_table)

@@ -5,7 +5,7 @@ Usage::
     python -m agents.tune --algo sac --env SphereRoll-v1 --control-dt 0.1 --trials 20 \\
         --timesteps 200000 --storage runs/tune/sac.log --study-name sac_v1_0.1
 
-Every worker process (on this machine or another) that names the same ``--storage`` and
+Every worker process (on one machine or several) that names the same ``--storage`` and
 ``--study-name`` joins the same study and runs its own ``--trials`` trials. ``--storage`` is an
 Optuna database URL (``postgresql://...`` or ``mysql+pymysql://...`` for a cluster,
 ``sqlite:///tune.db`` for one machine) or a path ending in ``.log``: a journal file, which

@@ -46,6 +46,7 @@ not_in_nav: |
   /follower3d/
   /animation/
   /sac/
+  /speed/
 
 validation:
   links:

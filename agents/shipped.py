@@ -399,7 +399,7 @@ def write_index(directory: str | Path | None = None) -> Path:
     lines += [
         "",
         "`seeds/seed<N>/`: agents of other training seeds with the same hyperparameters, for the",
-        "benchmark's training-seed study (`studies.seeds`); `load_pretrained(...,",
+        "benchmark's training-seed study (`studies.benchmark.seeds`); `load_pretrained(...,",
         "directory=agents.shipped.SEEDS_DIR / 'seed1')` loads one.",
     ]
     path = directory / "README.md"

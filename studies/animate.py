@@ -4,7 +4,7 @@ The unchanged SphereRoll-v1 LQR drives SphereRoll3D-v1 (the heading-frame observ
 the paper's circle (radius 1 m, period 20 s) from rest. Each frame puts the top view (robot,
 reference, trail, scale bar, pendulum angles) beside MuJoCo's 3D view (reference path and
 trail on the floor), and the frames go into an animated GIF (``--out``, default
-``runs/animation``; the README's is ``--out docs/animation``). Needs the ``mujoco``, ``render``
+``runs/animation``; the docs' is ``--out docs/animation``). Needs the ``mujoco``, ``render``
 and ``plot`` extras and an offscreen OpenGL context (EGL or OSMesa).
 """
 

@@ -1,6 +1,6 @@
 """Benchmark every policy on every task, model and control period: ``python -m studies.benchmark``.
 
-Policies: those of :mod:`studies.policies` (classical controllers and the shipped agents).
+Policies: those of :mod:`studies.common.policies` (classical controllers and the shipped agents).
 Both tuned controllers were tuned on the paper circle itself; the RL agents were not (they
 train on random tasks). RL agents exist only at 0.1 and 0.15 s.
 
@@ -18,7 +18,7 @@ overshoot and 2 % settling time of the distance covered towards the target. Ever
 ``results.csv`` (one row per episode), ``summary.csv``
 (mean and worst over seeds), ``results.json`` (configuration, rows, summary), the plots
 ``paths.png``, ``step_responses.png``, ``errors.png``, and, where agents of several training
-seeds exist, the training-seed study (:mod:`studies.seeds`) in ``seeds.md`` and ``seeds.json``.
+seeds exist, the training-seed study (:mod:`studies.benchmark.seeds`) in ``seeds.md`` and ``seeds.json``.
 """
 
 from .cli import main

@@ -22,7 +22,7 @@ CONTROL_DT = 0.01
 HOLD = Step((0.0, 0.0))  # the runs are open loop; the reference is not used
 #: Rolling speeds (m/s) of the sweep; 0 means "from rest, driven by DRIVE_TORQUE".
 SPEEDS = (0.0, 0.25, 0.5, 1.0)
-DRIVE_TORQUE = 0.3  # N m, tau_x of the from-rest rows (as in docs/model.md)
+DRIVE_TORQUE = 0.3  # N m, tau_x of the from-rest rows (as in docs/background/model.md)
 TURN_TORQUES = (0.0, 0.02, 0.05, 0.1, 0.2)  # N m, tau_y
 
 

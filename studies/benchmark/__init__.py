@@ -18,7 +18,8 @@ overshoot and 2 % settling time of the distance covered towards the target. Ever
 ``results.csv`` (one row per episode), ``summary.csv``
 (mean and worst over seeds), ``results.json`` (configuration, rows, summary), the plots
 ``paths.png``, ``step_responses.png``, ``errors.png``, and, where agents of several training
-seeds exist, the training-seed study (:mod:`studies.benchmark.seeds`) in ``seeds.md`` and ``seeds.json``.
+seeds exist, the training-seed study (:mod:`studies.benchmark.seeds`) in ``seeds.md`` and
+``seeds.json``.
 """
 
 from .cli import main

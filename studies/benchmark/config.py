@@ -44,7 +44,8 @@ class Config:
     robust_tasks: tuple[str, ...] = ("step", "paper_circle")
     plots: bool = True
     pretrained_dir: str | None = None
-    #: Episodes per random task in the training-seed study (:mod:`studies.benchmark.seeds`); 0: none.
+    #: Episodes per random task in the training-seed study (:mod:`studies.benchmark.seeds`);
+    #: 0: none.
     seed_episodes: int = 10
     #: Optimal-tracking references (:mod:`studies.limit`): an ``optimal.json`` path, or
     #: None for the shipped ones.

@@ -84,7 +84,8 @@ def run(
 
 
 def run_seed_study(cfg: Config, jobs: int | None = 1, scheduler: str | None = None):
-    """The training-seed study (:mod:`studies.benchmark.seeds`) of the learned policies in ``cfg``."""
+    """The training-seed study (:mod:`studies.benchmark.seeds`) of the learned policies in
+    ``cfg``."""
     if not cfg.seed_episodes:
         return [], []
     combos = [

@@ -16,6 +16,7 @@ from typing import Any
 from sphere_env.cli import HelpFormatter
 
 from ..common.parallel import add_arguments, check_jobs
+from . import verdict
 from .config import ENVS, POLICIES, QUICK, TASKS, Config, check_config
 from .grid import run, run_seed_study
 from .limits import optimal_rows
@@ -50,8 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_arguments(parser)
     parser.add_argument(
-        "--seed-episodes", type=int, help="episodes per task of the training-seed study (0: none)"
+        "--seed-episodes",
+        type=int,
+        help="episodes per task of the training-seed study and the verdict (0: neither)",
     )
+    parser.add_argument("--no-verdict", action="store_true", help="leave out the verdict")
     ns = parser.parse_args(argv)
     cfg = QUICK if ns.quick else Config()
     changes: dict[str, Any] = {}
@@ -73,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
         changes["pretrained_dir"] = ns.pretrained_dir
     if ns.seed_episodes is not None:
         changes["seed_episodes"] = ns.seed_episodes
+    if ns.no_verdict:
+        changes["verdict"] = False
     custom = []
     for item in ns.policy:
         name, sep, spec = item.partition("=")
@@ -104,10 +110,11 @@ def main(argv: list[str] | None = None) -> int:
             f"periods {list(cfg.control_dts)} s (e.g. the shipped agents exist at 0.1 and 0.15 s)"
         )
     seed_study = run_seed_study(cfg, **parallel)
+    verdict_rows = verdict.run(cfg, **parallel) if cfg.verdict and cfg.seed_episodes else []
     wall = time.time() - start
     print_tables(summary, cfg.policies)
     limits = optimal_rows(cfg, summary)
     print_optimal(limits, cfg.policies)
-    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study, limits)
+    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study, limits, verdict_rows)
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0

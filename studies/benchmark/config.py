@@ -47,6 +47,9 @@ class Config:
     #: Episodes per random task in the training-seed study (:mod:`studies.benchmark.seeds`);
     #: 0: none.
     seed_episodes: int = 10
+    #: The verdict (:mod:`studies.benchmark.verdict`): every family on the test tasks
+    #: (``seed_episodes`` episodes per task) under every condition, with rliable's statistics.
+    verdict: bool = True
     #: Optimal-tracking references (:mod:`studies.limit`): an ``optimal.json`` path, or
     #: None for the shipped ones.
     optimal_file: str | None = None
@@ -65,6 +68,7 @@ QUICK = Config(
     robust_dts=(0.1,),
     robust_tasks=("paper_circle",),
     seed_episodes=0,
+    verdict=False,
 )
 
 

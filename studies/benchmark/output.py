@@ -10,17 +10,37 @@ from baselines.computed_torque import TUNED_GAINS
 from baselines.lqr import TUNED_WEIGHTS
 
 from ..common import reports
-from . import seeds
+from . import seeds, verdict
 from .config import CONDITIONS, Config
 from .limits import optimal_markdown, optimal_rows
 from .tables import best_by_family, headline_markdown, markdown_table
 
 
 def write_outputs(
-    out: Path, cfg: Config, rows, summary, traces, seed_study=((), ()), limits=None
+    out: Path,
+    cfg: Config,
+    rows,
+    summary,
+    traces,
+    seed_study=((), ()),
+    limits=None,
+    verdict_rows=(),
 ) -> None:
     """Write the results; no wall-clock fields, so the same run gives the same files."""
     out.mkdir(parents=True, exist_ok=True)
+    if verdict_rows:
+        conditions = ("nominal", *cfg.conditions)
+        verdict_summary = verdict.summarize(list(verdict_rows))
+        reports.write_json(out / "verdict.json", {"summary": verdict_summary})
+        reports.write_csv(out / "verdict_runs.csv", list(verdict_rows))
+        text = verdict.markdown(verdict_summary, cfg.seed_episodes, conditions)
+        (out / "verdict.md").write_text(text)
+        if cfg.plots:
+            from .plots import plot_profiles
+
+            fig = plot_profiles(verdict.profiles(list(verdict_rows)), conditions)
+            if fig is not None:
+                fig.savefig(out / "verdict_profiles.png", dpi=90)
     seed_rows, seed_summary = seed_study
     if seed_summary:
         reports.write_json(out / "seeds.json", {"summary": seed_summary, "rows": seed_rows})

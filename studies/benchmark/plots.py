@@ -200,3 +200,40 @@ def plot_optimal(cfg: Config, summary, traces, seconds: float = 4.0):
     )
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
+
+
+def plot_profiles(profiles: dict, conditions):
+    """Performance profiles of the verdict: one panel per (env, period) and condition, the
+    fraction of each family's runs whose RMS error is below the threshold."""
+    from .verdict import THRESHOLDS
+
+    cells = sorted({(e, dt) for e, dt, _, _ in profiles})
+    if not cells:
+        return None
+    fig, axes = plotting.figure(
+        len(cells),
+        len(conditions),
+        figsize=(2.6 * len(conditions), 2.3 * len(cells)),
+        squeeze=False,
+    )
+    for row, (env_id, dt) in enumerate(cells):
+        for col, cond in enumerate(conditions):
+            ax = axes[row][col]
+            for (e, d, c, family), fraction in profiles.items():
+                if (e, d, c) == (env_id, dt, cond):
+                    ax.plot(1000 * THRESHOLDS, fraction, lw=1, color=_color(family), label=family)
+            ax.set_xscale("log")
+            ax.set_ylim(0, 1.02)
+            ax.tick_params(labelsize=6)
+            if row == 0:
+                ax.set_title(cond, fontsize=8)
+            if col == 0:
+                ax.set_ylabel(
+                    f"{env_id.replace('SphereRoll-', '')} {dt:g} s\nruns below", fontsize=7
+                )
+            if row == len(cells) - 1:
+                ax.set_xlabel("RMS error threshold (mm)", fontsize=7)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig

@@ -1,0 +1,299 @@
+"""The verdict: every family on the test tasks, with the statistics RL evaluation asks for.
+
+For each decoupled env and control period where learned agents exist, every family runs the
+test set under every condition (the nominal plant and each robustness condition):
+
+- the random ``step``, ``line`` and ``circle`` tasks of the benchmark's evaluation seeds
+  ``0 .. episodes-1``;
+- a shape no policy was tuned or trained on: :class:`FigureEight` paths (amplitudes of
+  0.4-1.2 m, periods of 20 and 30 s), as many as there are evaluation seeds.
+
+A classical family is one controller (deterministic: its runs are the episodes); a learned
+family is an algorithm with every training seed found (``agents.shipped.training_seeds``; the
+shipped agent alone where no other seed exists): its runs are (training seed, episode) pairs.
+The score of a run is its RMS tracking error. Reported with ``rliable``:
+
+- the interquartile mean (IQM) of each family, with a 95 % stratified-bootstrap confidence
+  interval (the tasks are the strata);
+- the probability that a run of each learned family has a lower error than a run of the
+  strongest classical family (the one with the lowest nominal IQM in that cell: picked after
+  the fact, which favours the classical side), with its interval;
+- performance profiles: the fraction of runs whose RMS error is below each threshold.
+
+Needs the ``stats`` extra (rliable).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+
+from agents.shipped import training_seeds
+
+from ..common.episodes import episode_metrics, run_episodes
+from ..common.parallel import run_map
+from ..common.policies import make_policy
+from ..common.reports import fmt_mm, markdown_grid
+from .config import CONDITIONS, Config
+
+__all__ = ["FigureEight", "TEST_TASKS", "markdown", "profiles", "run", "summarize"]
+
+#: The classical families of the verdict: the controllers that track the corrected model too
+#: (the paper's PD and fuzzy PD diverge on it; the 3D follower has no decoupled version).
+CLASSICAL_FAMILIES = ("CT-tuned", "LQR", "LQR-tuned", "MPC")
+LEARNED_FAMILIES = ("PPO", "SAC")
+#: Random test tasks, then the held-out shape.
+TEST_TASKS = ("step", "line", "circle", "figure_eight")
+ENVS = ("SphereRoll-v0", "SphereRoll-v1")
+#: Episode length (s) on the held-out figure-eights: the whole 20 s shape, most of the 30 s one.
+FIGURE_EIGHT_TIME = 20.0
+#: Thresholds (m) of the performance profiles.
+THRESHOLDS = np.geomspace(1e-3, 1.0, 61)
+
+
+class FigureEight:
+    """A figure-eight from rest at the origin, ``p(t) = (a sin wt, (a / 2) sin 2wt)``."""
+
+    def __init__(self, amplitude: float, period: float):
+        self.amplitude, self.omega = float(amplitude), 2.0 * math.pi / float(period)
+        self.initial_position = np.zeros(2)
+
+    def __call__(self, t: float):
+        a, w = self.amplitude, self.omega
+        s, c, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
+        position = np.array([a * s, 0.5 * a * s2])
+        velocity = np.array([a * w * c, a * w * c2])
+        acceleration = np.array([-a * w * w * s, -2.0 * a * w * w * s2])
+        return position, velocity, acceleration
+
+    def __repr__(self) -> str:
+        return f"FigureEight(amplitude={self.amplitude:g}, period={2 * math.pi / self.omega:g})"
+
+
+def figure_eights(count: int) -> list[FigureEight]:
+    """``count`` held-out paths: amplitudes 0.4-1.2 m crossed with periods 20 and 30 s."""
+    amplitudes = np.linspace(0.4, 1.2, max(1, math.ceil(count / 2)))
+    return [FigureEight(a, p) for a in amplitudes for p in (20.0, 30.0)][:count]
+
+
+def cells(cfg: Config, pretrained_dir=None) -> list[tuple[str, float]]:
+    """The (env, control period) pairs of ``cfg`` where a learned family exists."""
+    out = []
+    for env_id in (e for e in ENVS if e in cfg.envs):
+        for dt in cfg.control_dts:
+            if any(training_seeds(a.lower(), env_id, dt, pretrained_dir) for a in LEARNED_FAMILIES):
+                out.append((env_id, dt))
+    return out
+
+
+def episode_rows(env_id, dt, cond, task, family, train_seed, policy, episodes) -> list[dict]:
+    """One family member on one task and condition: a row per test episode."""
+    if task == "figure_eight":
+        kwargs = {**CONDITIONS[cond], "episode_time": FIGURE_EIGHT_TIME}
+        runs = []
+        for index, path in enumerate(figure_eights(episodes)):
+            (rec,) = run_episodes(env_id, dt, path, [0], policy, kwargs)
+            runs.append((index, rec))
+    else:
+        seeds = list(range(episodes))
+        records = run_episodes(env_id, dt, task, seeds, policy, CONDITIONS[cond])
+        runs = list(zip(seeds, records, strict=True))
+    rows = []
+    for episode, rec in runs:
+        metrics = episode_metrics(rec, "path")
+        rows.append(
+            {
+                "env": env_id,
+                "control_dt": dt,
+                "condition": cond,
+                "task": task,
+                "family": family,
+                "training_seed": train_seed,
+                "episode": episode,
+                "rms_error": metrics["rms_error"],
+                "failed": metrics["failed"],
+            }
+        )
+    return rows
+
+
+def run(cfg: Config, jobs=1, scheduler=None) -> list[dict]:
+    """The rows of every family, cell, condition, task and test episode."""
+    episodes = cfg.seed_episodes
+    conditions = ("nominal", *cfg.conditions)
+    work = []
+    for env_id, dt in cells(cfg, cfg.pretrained_dir):
+        members = [
+            (name, None, make_policy(name, env_id, dt))
+            for name in CLASSICAL_FAMILIES
+            if name in cfg.policies
+        ]
+        for algo in LEARNED_FAMILIES:
+            if algo in cfg.policies:
+                found = training_seeds(algo.lower(), env_id, dt, cfg.pretrained_dir)
+                members += [(algo, seed, policy) for seed, policy in found]
+        for cond in conditions:
+            for task in TEST_TASKS:
+                for family, seed, policy in members:
+                    if policy is not None:
+                        work.append((env_id, dt, cond, task, family, seed, policy, episodes))
+    results = run_map(episode_rows, work, jobs, scheduler)
+    return [row for rows in results for row in rows]
+
+
+def _score_matrix(rows: list[dict]) -> np.ndarray:
+    """Runs x tasks of RMS errors (a run: a training seed and an episode index)."""
+    by_task: dict[str, list[float]] = defaultdict(list)
+    for r in sorted(rows, key=lambda r: (r["task"], r["training_seed"] or 0, r["episode"])):
+        by_task[r["task"]].append(r["rms_error"])
+    return np.array([by_task[t] for t in TEST_TASKS if t in by_task]).T
+
+
+def _metrics():
+    from rliable import metrics
+
+    return metrics
+
+
+def _interval_estimates(score_dict, func, reps: int, rng):
+    """rliable's stratified bootstrap (its RandomState argument is deprecated by arch, which
+    rliable passes it to; the numbers do not change)."""
+    import warnings
+
+    from rliable import library as rly
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "ignore", message="random_state is deprecated", category=FutureWarning
+        )
+        return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=rng)
+
+
+def summarize(rows: list[dict], reps: int = 2000) -> list[dict]:
+    """Per cell, condition and family: IQM [95 % CI] (m), runs, failures, and for the learned
+    families the probability of improvement over the strongest classical family."""
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[(r["env"], r["control_dt"], r["condition"], r["family"])].append(r)
+    scores = {key: _score_matrix(group) for key, group in groups.items()}
+    rng = np.random.RandomState(0)  # rliable's bootstrap takes a RandomState
+    iqm_point, iqm_ci = _interval_estimates(
+        {str(k): -v for k, v in scores.items()},  # higher is better for rliable
+        lambda x: np.array([_metrics().aggregate_iqm(x)]),
+        reps,
+        rng,
+    )
+    out = []
+    for key, group in groups.items():
+        env_id, dt, cond, family = key
+        point, (high, low) = -iqm_point[str(key)][0], -iqm_ci[str(key)][:, 0]
+        out.append(
+            {
+                "env": env_id,
+                "control_dt": dt,
+                "condition": cond,
+                "family": family,
+                "kind": "learned" if family in LEARNED_FAMILIES else "classical",
+                "iqm": float(point),
+                "iqm_low": float(low),
+                "iqm_high": float(high),
+                "runs": int(scores[key].size),
+                "training_seeds": sorted({r["training_seed"] for r in group}, key=str),
+                "failed": int(sum(r["failed"] for r in group)),
+            }
+        )
+    _add_improvement(out, scores, reps, rng)
+    return out
+
+
+def _add_improvement(summary: list[dict], scores: dict, reps: int, rng) -> None:
+    """P(a learned run beats a run of the strongest classical family), per condition."""
+    nominal = defaultdict(dict)
+    for s in summary:
+        if s["condition"] == "nominal" and s["kind"] == "classical":
+            nominal[(s["env"], s["control_dt"])][s["family"]] = s["iqm"]
+    pairs = {}
+    for s in summary:
+        best = nominal.get((s["env"], s["control_dt"]))
+        if s["kind"] != "learned" or not best:
+            continue
+        rival = min(best, key=best.get)
+        s["rival"] = rival
+        mine = scores[(s["env"], s["control_dt"], s["condition"], s["family"])]
+        theirs = scores[(s["env"], s["control_dt"], s["condition"], rival)]
+        pairs[str(id(s))] = (-mine, -theirs)
+    if not pairs:
+        return
+    point, ci = _interval_estimates(pairs, _metrics().probability_of_improvement, reps, rng)
+    for s in summary:
+        if str(id(s)) in point:
+            s["p_improvement"] = float(point[str(id(s))])
+            s["p_low"], s["p_high"] = (float(v) for v in np.ravel(ci[str(id(s))]))
+
+
+def profiles(rows: list[dict]) -> dict[tuple, np.ndarray]:
+    """Per (env, period, condition, family): the fraction of runs below each threshold."""
+    groups: dict[tuple, list[float]] = defaultdict(list)
+    for r in rows:
+        groups[(r["env"], r["control_dt"], r["condition"], r["family"])].append(r["rms_error"])
+    return {
+        key: (np.asarray(v)[:, None] < THRESHOLDS[None, :]).mean(axis=0)
+        for key, v in groups.items()
+    }
+
+
+def markdown(summary: list[dict], episodes: int, conditions) -> str:
+    """The headline table: family x condition, IQM [95 % CI] in mm, per cell; and the
+    probability of improvement of each learned family over the strongest classical one."""
+    lines = [
+        "# The verdict: families on the test tasks",
+        "",
+        f"IQM of the RMS tracking error (mm) over the test tasks (random steps, lines, circles "
+        f"of evaluation seeds 0-{episodes - 1} and {episodes} held-out figure-eights) with its "
+        "95 % stratified-bootstrap interval (rliable); a learned family's runs are (training "
+        "seed, episode) pairs. `P(better)`: the probability that a learned run has a lower "
+        "error than a run of the strongest classical family in that cell (the lowest nominal "
+        "IQM), with its interval. `*`: some runs failed (error above 1 m).",
+    ]
+    by_cell: dict[tuple, list[dict]] = defaultdict(list)
+    for s in summary:
+        by_cell[(s["env"], s["control_dt"])].append(s)
+    for (env_id, dt), group in by_cell.items():
+        cell = {(s["family"], s["condition"]): s for s in group}
+        families = list(dict.fromkeys(s["family"] for s in group))
+        body = []
+        for family in families:
+            cells_ = []
+            for cond in conditions:
+                s = cell.get((family, cond))
+                if s is None:
+                    cells_.append("-")
+                    continue
+                mark = "*" if s["failed"] else ""
+                text = f"{fmt_mm(s['iqm'])} [{fmt_mm(s['iqm_low'])}, {fmt_mm(s['iqm_high'])}]"
+                cells_.append(text + mark)
+            seeds = cell.get((family, "nominal"), {}).get("training_seeds", [None])
+            label = family if seeds == [None] else f"{family} ({len(seeds)} seeds)"
+            body.append([label, *cells_])
+        lines += ["", f"## {env_id}, control period {dt:g} s", ""]
+        lines.append(markdown_grid(["family", *conditions], body))
+        better = []
+        for family in LEARNED_FAMILIES:
+            row = [cell.get((family, c)) for c in conditions]
+            if not any(s and "p_improvement" in s for s in row):
+                continue
+            rival = next(s["rival"] for s in row if s and "rival" in s)
+            better.append(
+                [f"{family} over {rival}"]
+                + [
+                    f"{s['p_improvement']:.2f} [{s['p_low']:.2f}, {s['p_high']:.2f}]"
+                    if s and "p_improvement" in s
+                    else "-"
+                    for s in row
+                ]
+            )
+        if better:
+            lines += ["", markdown_grid(["P(better)", *conditions], better)]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,47 @@
+"""Tuning of the classical controllers on the training distribution only.
+
+``python -m studies.tuning --out DIR`` runs one Optuna TPE study (fixed sampler seed) per env,
+control period and controller family and writes the best values, with the budget spent, as
+``DIR/ct.json``, ``DIR/lqr.json`` and ``DIR/mpc.json`` (the layout of ``baselines/tuned/``).
+
+The objective (:func:`training_score`, minimized) is the mean over the training episodes of the
+penalized RMS tracking error (:func:`penalized_rms`): random ``step``, ``line`` and ``circle``
+tasks at the env reset seeds :data:`TRAIN_SEEDS` (disjoint from the benchmark's evaluation
+seeds 0-9), each on the nominal plant and on plants drawn by the env's ``randomize`` option
+(:data:`RANDOMIZE`). No test task (the benchmark's evaluation seeds, the paper circle, the
+robustness conditions) is ever run here.
+
+This package imports only ``sphere_env``, ``baselines``, ``gymnasium``, ``numpy`` and ``optuna``.
+"""
+
+from .classical import (
+    CONTROLLER_MODEL,
+    FAIL_ERROR,
+    FAIL_PENALTY,
+    FAMILIES,
+    PLANTS,
+    RANDOMIZE,
+    TASKS,
+    TRAIN_SEEDS,
+    make_controller,
+    penalized_rms,
+    training_episodes,
+    training_score,
+    tune_family,
+)
+
+__all__ = [
+    "CONTROLLER_MODEL",
+    "FAIL_ERROR",
+    "FAIL_PENALTY",
+    "FAMILIES",
+    "PLANTS",
+    "RANDOMIZE",
+    "TASKS",
+    "TRAIN_SEEDS",
+    "make_controller",
+    "penalized_rms",
+    "training_episodes",
+    "training_score",
+    "tune_family",
+]

@@ -34,6 +34,7 @@ OWN_KEYS = (
     "reward_scale",
     "squared_error_weight",
     "action_scale",
+    "randomize",
 )
 
 

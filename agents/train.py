@@ -66,6 +66,9 @@ from .hyperparameters import (
     resolve_hyperparams,
 )
 
+#: Offset of the training envs' reset seeds (``TRAIN_SEED_OFFSET + seed + i`` for sub-env i).
+TRAIN_SEED_OFFSET = 1_000_000
+
 
 @dataclass
 class Args:
@@ -186,9 +189,11 @@ def check_args(args: Args) -> None:
             )
     if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
         raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
-    hyperparams_of(args)
+    _, own, _ = hyperparams_of(args)
     # The env checks control_dt, env kwargs and the rest: build one and throw it away.
-    make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args)).close()
+    make_sb3_env(
+        args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args, own)
+    ).close()
     out = Path(args.out)
     if args.resume and latest_checkpoint(out / "checkpoints") is None:
         raise ValueError(
@@ -202,8 +207,9 @@ def check_args(args: Args) -> None:
         )
 
 
-def env_kwargs(args: Args) -> dict[str, Any]:
-    """``--env-kwargs key:value ...`` as a dict (values parsed as YAML, as rl-zoo3 reads them)."""
+def env_kwargs(args: Args, own: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``--env-kwargs key:value ...`` as a dict (values parsed as YAML, as rl-zoo3 reads them),
+    with the env's ``randomize`` from the hyperparameter ``randomize`` of ``own`` if set there."""
     out: dict[str, Any] = {}
     for item in args.env_kwargs:
         key, sep, value = item.partition(":")
@@ -212,6 +218,13 @@ def env_kwargs(args: Args) -> dict[str, Any]:
         if key in ("task", "control_dt"):
             raise ValueError(f"env_kwargs must not set {key}: use --{key.replace('_', '-')}")
         out[key] = yaml.safe_load(value)
+    if own and own.get("randomize") is not None:
+        if "randomize" in out:
+            raise ValueError(
+                "randomize must be given once: as --env-kwargs randomize:... or as the "
+                "hyperparameter randomize, not both"
+            )
+        out["randomize"] = own["randomize"]
     return out
 
 
@@ -295,7 +308,8 @@ class VecActionScale(VecEnvWrapper):
 
 
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
-    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **env_kwargs(args))
+    kwargs = env_kwargs(args, own)
+    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **kwargs)
     scale = action_scale(own)
     if scale != 1.0:
         env = VecActionScale(env, scale)
@@ -498,6 +512,9 @@ def train(
         )
         if args.init_from is not None:
             init_from_agent(model, env, args.init_from)
+    # Training tasks from env reset seeds disjoint from every evaluation's (the benchmark's
+    # 0-9, the evaluation callback's 10_000 + seed): sub-env i resets with offset + seed + i.
+    env.seed(TRAIN_SEED_OFFSET + args.seed + (0 if resumed_from is None else resumed_from[0]))
     done_steps = model.num_timesteps
 
     eval_env = build_env(args, own, 3, gamma, training=False)

@@ -12,10 +12,16 @@ Optuna database URL (``postgresql://...`` or ``mysql+pymysql://...`` for a clust
 any number of processes can share on one disk or on a network file system.
 
 Each trial trains with ``agents.train`` (the YAML entry of ``--env`` with the sampled values as
-overrides), evaluates the deterministic policy every ``--eval-freq`` steps on fixed episodes,
-reports the mean evaluation reward (in the env's own units, before the training-only reward
-scale) to Optuna, and is pruned when it falls below the median of earlier trials at the same
-step. The objective is the trial's best evaluation, the one ``--export`` would ship.
+overrides). The search space holds the training reward (``squared_error_weight``) and the
+domain-randomization range (``randomize``) besides the algorithm's settings. After every
+evaluation of ``agents.train`` (every ``--eval-freq`` steps) the trial scores the deterministic
+policy by :func:`tracking_score`: minus the mean penalized RMS tracking error (m) on the
+training tasks of :mod:`baselines.tuning` (random step, line and circle tasks at env reset seeds
+100-109, disjoint from the benchmark's evaluation seeds, on the nominal plant and on randomized
+ones), the objective the classical controllers are tuned with too, independent of the sampled
+training reward. The score is reported to Optuna; a trial is pruned when it falls below the
+median of earlier trials at the same step. The objective is the trial's best score. (The
+trained run itself, and ``--export``, keep the policy of the best mean evaluation reward.)
 
 At the end the worker writes the study's best parameters as a hyperparameter file (the env's
 full YAML entry with the best values applied) that ``agents.train --hyperparams-file`` reads.
@@ -39,10 +45,38 @@ from sphere_env.checks import choice
 from sphere_env.cli import HelpFormatter
 
 from .algos import ALGOS
-from .hyperparameters import apply_overrides, load_hyperparams
+from .hyperparameters import action_scale, apply_overrides, load_hyperparams
 from .train import Args, check_args, hyperparams_of, train
 
-__all__ = ["SEARCH_SPACES", "TuneArgs", "best_hyperparams", "make_storage", "main", "run"]
+__all__ = [
+    "SEARCH_SPACES",
+    "TuneArgs",
+    "best_hyperparams",
+    "make_storage",
+    "main",
+    "run",
+    "tracking_score",
+]
+
+
+#: Squared-error reward weights searched (1/m): agents.train's ``squared_error_weight``.
+SQUARED_ERROR_WEIGHTS = [0.0, 1.0, 3.0, 10.0, 30.0]
+#: Domain-randomization ranges searched: ``r`` of the env's ``randomize`` on both masses.
+RANDOMIZE_RANGES = [0.0, 0.1, 0.2, 0.3]
+
+
+def _training_choices(trial) -> dict[str, Any]:
+    """The training reward and plant distribution, searched for every algorithm: the weight
+    of the squared-error penalty and the range of the sphere and pendulum mass randomization
+    (``randomize_range`` 0: factor 1, the nominal plant)."""
+    r = trial.suggest_categorical("randomize_range", RANDOMIZE_RANGES)
+    return {
+        "squared_error_weight": trial.suggest_categorical(
+            "squared_error_weight", SQUARED_ERROR_WEIGHTS
+        ),
+        "randomize.sphere_mass": r,
+        "randomize.pendulum_mass": r,
+    }
 
 
 def _ppo_space(trial) -> dict[str, Any]:
@@ -56,6 +90,7 @@ def _ppo_space(trial) -> dict[str, Any]:
         "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
         "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
         "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -2.5, -0.5),
+        **_training_choices(trial),
     }
 
 
@@ -71,6 +106,7 @@ def _sac_space(trial) -> dict[str, Any]:
         "reward_scale": trial.suggest_categorical("reward_scale", [1.0, 10.0, 30.0]),
         "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
         "policy_kwargs.net_arch": [width, width],
+        **_training_choices(trial),
     }
 
 
@@ -138,18 +174,63 @@ def overrides_of(params: dict[str, Any], algo: str) -> list[str]:
     return _sampled_overrides(algo, optuna.trial.FixedTrial(params))
 
 
-class ReportEvaluation(BaseCallback):
-    """After each evaluation: report the mean reward (env units) and stop if pruned."""
+def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 1.0, **kwargs):
+    """Minus the mean penalized RMS tracking error (m) of ``model``'s deterministic policy.
 
-    def __init__(self, trial, reward_scale: float):
+    Parameters
+    ----------
+    model : stable_baselines3 PPO or SAC
+        With its VecNormalize env (if any), whose observation statistics the policy uses.
+    env_id : str
+        The env the episodes run on.
+    control_dt : float
+        Control period (s).
+    action_scale : float
+        agents.train's ``action_scale`` of the run (the policy's actions are multiplied by it).
+    **kwargs
+        Passed to :func:`baselines.tuning.training_score` (``seeds``, ``tasks``, ``plants``);
+        default: the training tasks, nominal and randomized plants.
+
+    Returns
+    -------
+    float
+        ``-mean(penalized RMS)``: 0 is perfect tracking, a failed episode counts
+        ``baselines.tuning.FAIL_PENALTY``.
+    """
+    from baselines.tuning import training_score
+
+    from .pretrained import policy_from_sb3
+
+    extra = {"action_scale": float(action_scale)} if action_scale != 1.0 else {}
+    policy = policy_from_sb3(
+        model, model.get_vec_normalize_env(), env_id=env_id, control_dt=control_dt, **extra
+    )
+    value, _ = training_score(policy, env_id, control_dt, **kwargs)
+    return -value
+
+
+class ReportEvaluation(BaseCallback):
+    """After each evaluation: report the policy's :func:`tracking_score` and stop if pruned."""
+
+    def __init__(self, trial, env_id: str, control_dt: float, action_scale: float = 1.0):
         super().__init__()
         self.trial = trial
-        self.reward_scale = reward_scale
+        self.env_id = env_id
+        self.control_dt = control_dt
+        self.action_scale = action_scale
         self.best = -math.inf
         self.pruned = False
+        self.history: list[dict[str, float]] = []
 
     def _on_step(self) -> bool:
-        value = float(self.parent.last_mean_reward) / self.reward_scale
+        value = tracking_score(self.model, self.env_id, self.control_dt, self.action_scale)
+        self.history.append(
+            {
+                "timesteps": int(self.num_timesteps),
+                "score": value,
+                "mean_reward": float(self.parent.last_mean_reward),
+            }
+        )
         if not math.isfinite(value):
             self.pruned = True
             return False
@@ -205,8 +286,9 @@ def objective(args: TuneArgs, trial) -> float:
     out = Path(args.out) / args.study_name / f"trial_{trial.number:04d}"
     train_args = _train_args(args, _sampled_overrides(args.algo, trial), out)
     _, own, _ = hyperparams_of(train_args)
-    report = ReportEvaluation(trial, float(own.get("reward_scale", 1.0)))
+    report = ReportEvaluation(trial, args.env, args.control_dt, action_scale(own))
     record = train(train_args, after_eval=report)
+    trial.set_user_attr("evaluations", report.history)
     trial.set_user_attr("run_dir", str(out))
     trial.set_user_attr("timesteps", record["timesteps"])
     trial.set_user_attr("wall_time_s", record["wall_time_s"])
@@ -260,8 +342,9 @@ def run(args: TuneArgs) -> dict[str, Any]:
         path.parent.mkdir(parents=True, exist_ok=True)
         entry = best_hyperparams(study, args.algo, args.env, fixed_overrides(args))
         header = (
-            f"# Best of Optuna study {args.study_name!r}: trial {best.number}, mean evaluation "
-            f"reward {best.value:.4g} after {args.timesteps} steps\n"
+            f"# Best of Optuna study {args.study_name!r}: trial {best.number}, tracking score "
+            f"{best.value:.4g} (minus the mean penalized RMS error, m, on the training tasks) "
+            f"after {args.timesteps} steps\n"
             f"# python -m agents.train --algo {args.algo} --env {args.env} "
             f"--control-dt {args.control_dt} --hyperparams-file {path}\n"
         )

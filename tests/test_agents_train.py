@@ -268,3 +268,32 @@ def test_init_from_a_shipped_agent_starts_as_that_agent(tmp_path):
     assert np.abs(moved.predict(obs)[0] - agent.predict(obs)[0]).max() > 1e-4
     with pytest.raises(ValueError, match="init_from"):
         tr.check_args(_args(tmp_path, "sac", name="x", init_from=str(source)))
+
+
+def test_training_tasks_come_from_seeds_disjoint_from_the_evaluation_seeds(tmp_path):
+    """Sub-env i of a run with seed s starts on the task of env reset seed 1_000_000 + s + i
+    (independent reference: the native vector env reset with those seeds)."""
+    import gymnasium as gym
+
+    first = {}
+
+    class FirstObservations(BaseCallback):
+        def _on_training_start(self):
+            first["obs"] = self.model.get_vec_normalize_env().get_original_obs().copy()
+
+        def _on_step(self):
+            return True
+
+    n_envs, seed = 6, 3
+    tr.train(
+        _args(tmp_path, "ppo", n_envs=n_envs, seed=seed, timesteps=192, eval_freq=0),
+        callbacks=[FirstObservations()],
+    )
+    offset = tr.TRAIN_SEED_OFFSET
+    assert offset >= 1_000_000  # far above the benchmark's 0-9 and the evaluation's 10_000+
+    for k, task in enumerate(("step", "line", "circle")):  # two sub-envs per task
+        venv = gym.make_vec("SphereRoll-v1", num_envs=2, task=task, control_dt=0.15)
+        expected, _ = venv.reset(seed=[offset + seed + 2 * k, offset + seed + 2 * k + 1])
+        np.testing.assert_allclose(first["obs"][2 * k : 2 * k + 2], expected, rtol=1e-6)
+        benchmark, _ = venv.reset(seed=[seed + 2 * k, seed + 2 * k + 1])
+        assert not np.allclose(first["obs"][2 * k : 2 * k + 2], benchmark)

@@ -114,3 +114,75 @@ def test_a_pruned_trial_stops_training_at_the_evaluation(tmp_path):
     assert trial.state == optuna.trial.TrialState.PRUNED
     assert list(trial.intermediate_values) == [512]
     assert trial.user_attrs["timesteps"] < 1024  # stopped after the first evaluation
+
+
+def test_tracking_score_is_the_rms_error_of_a_rollout():
+    """The trial score against an independent rollout: single envs, SB3's own predict on
+    VecNormalize's observations, the RMS of the recorded positions (baselines.metrics), a
+    failed episode (error reaching 1 m) counted as the penalty."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.envs import make_sb3_env
+    from agents.tune import tracking_score
+    from baselines.metrics import tracking_metrics
+    from baselines.tuning import FAIL_ERROR, FAIL_PENALTY
+
+    venv = VecNormalize(make_sb3_env("SphereRoll-v1", "mixed", 3, control_dt=0.1))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(192)  # some observation statistics and moved weights
+    venv.training = False
+    scale = 0.3
+    seeds, tasks = (100, 101), ("step", "circle")
+    plants = {"nominal": None, "randomized": {"sphere_mass": 0.2, "pendulum_mass": 0.2}}
+    score = tracking_score(
+        model, "SphereRoll-v1", 0.1, action_scale=scale, seeds=seeds, tasks=tasks, plants=plants
+    )
+
+    rms = []
+    for randomize in plants.values():
+        for task in tasks:
+            env = gym.make("SphereRoll-v1", task=task, control_dt=0.1, randomize=randomize)
+            for seed in seeds:
+                obs, info = env.reset(seed=seed)
+                pos, ref, done = [info["position"]], [info["reference"]], False
+                while not done:
+                    action, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+                    obs, _, terminated, truncated, info = env.step(scale * action)
+                    pos.append(info["position"])
+                    ref.append(info["reference"])
+                    done = terminated or truncated
+                metrics = tracking_metrics(np.array(pos), np.array(ref))
+                if task == "step":  # the RMS itself is compared here
+                    assert metrics["max_error"] < FAIL_ERROR
+                # the untrained policy loses the circle: the penalty is compared there
+                failed = not metrics["max_error"] < FAIL_ERROR
+                rms.append(FAIL_PENALTY if failed else metrics["rms_error"])
+            env.close()
+    assert score == pytest.approx(-np.mean(rms), rel=1e-4)
+
+
+def test_search_spaces_hold_the_training_reward_and_randomization():
+    from agents.train import env_kwargs, hyperparams_of
+    from agents.tune import SEARCH_SPACES, TuneArgs, _train_args
+
+    for algo, batch in (("ppo", 1024), ("sac", 256)):
+        trial = optuna.trial.FixedTrial(
+            {
+                "learning_rate": 3e-4, "n_steps": 128 if algo == "ppo" else 3,
+                "batch_size": batch, "n_epochs": 5,
+                "gae_lambda": 0.95, "clip_range": 0.2, "gamma_horizon": 4.0,
+                "log_std_init": -1.0, "net_width": 64, "tau": 0.01, "target_entropy": -2.0,
+                "action_scale": 0.4, "reward_scale": 1.0,
+                "squared_error_weight": 10.0, "randomize_range": 0.3,
+            }
+        )  # fmt: skip
+        overrides = [f"{k}={v}" for k, v in SEARCH_SPACES[algo](trial).items()]
+        assert "squared_error_weight=10.0" in overrides
+        args = _train_args(TuneArgs(algo=algo), overrides, Path("unused"))
+        _, own, _ = hyperparams_of(args)
+        assert own["squared_error_weight"] == 10.0
+        # the randomization reaches the env's arguments
+        assert env_kwargs(args, own)["randomize"] == {"sphere_mass": 0.3, "pendulum_mass": 0.3}

@@ -7,6 +7,8 @@
 #   policy_kwargs.activation_fn: "tanh", "relu" or "elu".
 #   reward_scale: multiplies the reward; squared_error_weight (1/m): adds
 #   -control_dt * w * error^2 to it (training only; both default to no change).
+#   randomize: the env's domain randomization {field: r} (e.g. {sphere_mass: 0.2}), for the
+#   training and the evaluation-callback envs (default: the nominal plant).
 SphereRoll-v1: &sphere
   n_envs: 64
   n_timesteps: 1.0e+7

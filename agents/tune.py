@@ -194,8 +194,8 @@ def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 
     Returns
     -------
     float
-        ``-mean(penalized RMS)``: 0 is perfect tracking, a failed episode counts
-        ``baselines.tuning.FAIL_PENALTY``.
+        ``-mean(penalized RMS)``: 0 is perfect tracking, a failed episode counts 1-2 m
+        (``baselines.tuning.penalized_rms``).
     """
     from baselines.tuning import training_score
 

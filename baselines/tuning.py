@@ -41,45 +41,49 @@ TASKS = ("step", "line", "circle")
 RANDOMIZE = {"sphere_mass": 0.2, "pendulum_mass": 0.2}
 #: The plants every training task runs on: the env's ``randomize`` argument per plant name.
 PLANTS = {"nominal": None, "randomized": RANDOMIZE}
-#: An episode fails when its tracking error ever reaches this (m) or goes non-finite.
+#: An episode fails when its tracking error reaches this (m) or goes non-finite.
 FAIL_ERROR = 1.0
-#: The score (m) of a failed episode, above the RMS error of any episode that does not fail.
-FAIL_PENALTY = 2.0
+#: The score (m) of an episode that fails at its start; one that fails later scores less, but
+#: always more than :data:`FAIL_ERROR`, so above any episode that does not fail.
+FAIL_PENALTY = 2.0 * FAIL_ERROR
 
 
-def penalized_rms(errors, valid, failed) -> np.ndarray:
-    """Per-episode RMS tracking error, :data:`FAIL_PENALTY` for failed episodes.
+def penalized_rms(errors, valid) -> np.ndarray:
+    """Per-episode RMS tracking error, a penalty for failed episodes.
 
     Parameters
     ----------
     errors : array_like, shape (T, N)
-        Tracking errors (m) of ``N`` episodes at the control instants, ``t = 0`` included.
+        Tracking errors (m) of ``N`` episodes at the control instants, ``t = 0`` included; a
+        non-finite entry marks a failure (non-finite state or action) at that instant.
     valid : array_like of bool, shape (T, N)
-        Which entries belong to the episode (an episode may end before ``T``).
-    failed : array_like of bool, shape (N,)
-        Episodes known to have failed (non-finite state or action).
+        Which entries belong to the episode: a prefix of each column (an episode may end
+        before ``T``).
 
     Returns
     -------
     ndarray, shape (N,)
-        ``sqrt(mean(e^2))`` over each episode's entries, or :data:`FAIL_PENALTY` where the
-        episode failed, its error is not finite or it ever reached :data:`FAIL_ERROR`.
+        ``sqrt(mean(e^2))`` over each episode's ``n`` entries, or, for an episode whose error
+        first reaches :data:`FAIL_ERROR` (or is not finite) at entry ``k``,
+        ``FAIL_ERROR * (1 + (n - k) / n)``: in ``(FAIL_ERROR, FAIL_PENALTY]``, the more the
+        earlier it fails, and above the RMS error of every episode that does not fail (which
+        stays below :data:`FAIL_ERROR`).
     """
     errors = np.asarray(errors, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)
-    failed = np.asarray(failed, dtype=bool)
-    if errors.ndim != 2 or valid.shape != errors.shape or failed.shape != errors.shape[1:]:
+    if errors.ndim != 2 or valid.shape != errors.shape:
         raise ValueError(
-            f"errors and valid must have shape (T, N) and failed (N,), got {errors.shape}, "
-            f"{valid.shape} and {failed.shape}"
+            f"errors and valid must have the same shape (T, N), got {errors.shape} and "
+            f"{valid.shape}"
         )
-    if not valid.any(axis=0).all():
-        raise ValueError("valid must hold at least one entry per episode")
-    sq = np.where(valid, errors, 0.0) ** 2
-    rms = np.sqrt(sq.sum(axis=0) / valid.sum(axis=0))
-    peak = np.where(valid, errors, -np.inf).max(axis=0)
-    bad = failed | ~np.isfinite(rms) | ~(peak < FAIL_ERROR)
-    return np.where(bad, FAIL_PENALTY, rms)
+    n = valid.sum(axis=0)
+    if not (n > 0).all() or not (valid == (np.arange(len(valid))[:, None] < n)).all():
+        raise ValueError("valid must be a non-empty prefix of every column")
+    bad = valid & ~(errors < FAIL_ERROR)  # NaN and inf included
+    first = np.argmax(bad, axis=0)
+    rms = np.sqrt((np.where(valid, errors, 0.0) ** 2).sum(axis=0) / np.maximum(n, 1))
+    penalty = FAIL_ERROR * (1.0 + (n - first) / np.maximum(n, 1))
+    return np.where(bad.any(axis=0), penalty, rms)
 
 
 def episode_scores(
@@ -88,7 +92,8 @@ def episode_scores(
     """``(penalized RMS error per seed, control steps run)``: one episode per env reset seed,
     all at once in the native vector env, with the policy's deterministic batched actions.
 
-    An action that is not finite fails its episode (the env then gets a zero action).
+    An action that is not finite fails its episode at that instant (the env then gets a zero
+    action), as a non-finite state does.
     """
     if len(seeds) == 0:
         raise ValueError("seeds must hold at least one env reset seed")
@@ -98,25 +103,24 @@ def episode_scores(
     try:
         obs, info = venv.reset(seed=[int(s) for s in seeds])
         n = len(seeds)
-        errors = [np.asarray(info["tracking_error"], dtype=np.float64)]
+        errors = [np.where(info["nonfinite"], np.inf, info["tracking_error"])]
         valid = [np.ones(n, dtype=bool)]
         live = np.ones(n, dtype=bool)
-        failed = np.asarray(info["nonfinite"], dtype=bool).copy()
         steps = 0
         while live.any():
             action, _ = policy.predict(obs, deterministic=True)
             action = np.asarray(action, dtype=np.float64).reshape(n, -1)
             finite = np.isfinite(action).all(axis=1)
-            failed |= live & ~finite
             obs, _, terminated, truncated, info = venv.step(np.where(finite[:, None], action, 0.0))
-            errors.append(np.asarray(info["tracking_error"], dtype=np.float64))
+            # a non-finite action or state fails the episode at this instant
+            bad = ~finite | np.asarray(info["nonfinite"], dtype=bool)
+            errors.append(np.where(bad, np.inf, info["tracking_error"]).astype(np.float64))
             valid.append(live.copy())
-            failed |= live & np.asarray(info["nonfinite"], dtype=bool)
             steps += int(live.sum())
             live &= ~np.asarray(terminated | truncated, dtype=bool)
+        return penalized_rms(np.array(errors), np.array(valid)), steps
     finally:
         venv.close()
-    return penalized_rms(np.array(errors), np.array(valid), failed), steps
 
 
 def training_episodes(

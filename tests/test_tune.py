@@ -128,7 +128,7 @@ def test_tracking_score_is_the_rms_error_of_a_rollout():
     from agents.envs import make_sb3_env
     from agents.tune import tracking_score
     from baselines.metrics import tracking_metrics
-    from baselines.tuning import FAIL_ERROR, FAIL_PENALTY
+    from baselines.tuning import FAIL_ERROR
 
     venv = VecNormalize(make_sb3_env("SphereRoll-v1", "mixed", 3, control_dt=0.1))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
@@ -157,9 +157,14 @@ def test_tracking_score_is_the_rms_error_of_a_rollout():
                 metrics = tracking_metrics(np.array(pos), np.array(ref))
                 if task == "step":  # the RMS itself is compared here
                     assert metrics["max_error"] < FAIL_ERROR
-                # the untrained policy loses the circle: the penalty is compared there
-                failed = not metrics["max_error"] < FAIL_ERROR
-                rms.append(FAIL_PENALTY if failed else metrics["rms_error"])
+                # the untrained policy loses the circle: the penalty is compared there, 1 m
+                # plus the fraction of the episode left when the error first reached 1 m
+                dist = np.linalg.norm(np.array(pos) - np.array(ref), axis=1)
+                if metrics["max_error"] < FAIL_ERROR:
+                    rms.append(metrics["rms_error"])
+                else:
+                    k = int(np.flatnonzero(dist >= FAIL_ERROR)[0])
+                    rms.append(FAIL_ERROR * (1 + (len(dist) - k) / len(dist)))
             env.close()
     assert score == pytest.approx(-np.mean(rms), rel=1e-4)
 

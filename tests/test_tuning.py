@@ -19,16 +19,19 @@ from baselines.tuning import (  # noqa: E402
 
 
 def test_penalized_rms_by_hand():
-    errors = np.array([[0.1, 0.2, 0.0], [0.3, 1.0, np.nan], [0.5, 0.1, 0.0]])
-    valid = np.array([[1, 1, 1], [1, 1, 1], [0, 1, 1]], dtype=bool)
-    out = penalized_rms(errors, valid, np.array([False, False, False]))
+    errors = np.array(
+        [[0.1, 0.2, 0.0, 1.5], [0.3, 1.0, np.nan, 0.0], [0.5, 0.1, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]
+    )
+    valid = np.array([[1, 1, 1, 1], [1, 1, 1, 1], [0, 1, 1, 1], [0, 1, 1, 1]], dtype=bool)
+    out = penalized_rms(errors, valid)
     assert out[0] == pytest.approx(np.sqrt((0.01 + 0.09) / 2))  # the invalid 0.5 left out
-    assert out[1] == FAIL_PENALTY  # reached 1 m
-    assert out[2] == FAIL_PENALTY  # not finite
-    flagged = penalized_rms(errors[:, :1], valid[:, :1], np.array([True]))
-    assert flagged[0] == FAIL_PENALTY
+    assert out[1] == pytest.approx(1.0 + 3 / 4)  # reached 1 m at entry 1 of 4
+    assert out[2] == pytest.approx(1.0 + 3 / 4)  # not finite at entry 1 of 4
+    assert out[3] == pytest.approx(FAIL_PENALTY)  # failed at the start: the largest score
     with pytest.raises(ValueError, match="shape"):
-        penalized_rms(errors, valid[:2], np.zeros(3, bool))
+        penalized_rms(errors, valid[:2])
+    with pytest.raises(ValueError, match="prefix"):
+        penalized_rms(errors, ~valid)
 
 
 def test_episode_scores_match_single_env_rollouts():

@@ -63,8 +63,10 @@ def protocol() -> dict:
     return {
         "objective": (
             "minimize the mean over training episodes of the RMS tracking error (m, sampled at "
-            f"the control instants, t = 0 included); an episode whose error reaches {FAIL_ERROR}"
-            f" m or goes non-finite scores {FAIL_PENALTY} m"
+            f"the control instants, t = 0 included); an episode whose error first reaches "
+            f"{FAIL_ERROR} m (or goes non-finite) at entry k of its n scores {FAIL_ERROR} * "
+            f"(1 + (n - k) / n) m, at most {FAIL_PENALTY} m; a controller that cannot be built "
+            f"scores {FAIL_PENALTY} m"
         ),
         "training_tasks": {
             "tasks": list(TASKS),

@@ -175,7 +175,7 @@ def tune_family(
         "params": {"model": CONTROLLER_MODEL[env_id], **params},
         "score_m": score,
         "per_plant_task_m": per,
-        "failed_episodes": int((scores >= FAIL_PENALTY).sum()) if scores is not None else None,
+        "failed_episodes": int((scores > FAIL_ERROR).sum()) if scores is not None else None,
         "default_score_m": float(study.trials[0].value),
         "best_trial": best.number,
         "budget": {

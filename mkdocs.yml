@@ -30,6 +30,7 @@ nav:
       - How accurate is the decoupled model?: background/decoupling.md
       - The optimal-control limit: background/limit.md
       - Why SAC did not learn, and what fixed it: background/sac.md
+      - The evaluation protocol: background/protocol.md
   - Results: results.md
   - API reference:
       - sphere_env: api/sphere_env.md

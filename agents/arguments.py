@@ -106,9 +106,11 @@ def check_args(args: Args) -> None:
             )
     if args.tensorboard and importlib.util.find_spec("tensorboard") is None:
         raise ValueError("tensorboard=True needs the tensorboard package (pip install tensorboard)")
-    hyperparams_of(args)
+    _, own, _ = hyperparams_of(args)
     # The env checks control_dt, env kwargs and the rest: build one and throw it away.
-    make_sb3_env(args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args)).close()
+    make_sb3_env(
+        args.env, args.task, 3, control_dt=args.control_dt, **env_kwargs(args, own)
+    ).close()
     out = Path(args.out)
     if args.resume and latest_checkpoint(out / "checkpoints") is None:
         raise ValueError(
@@ -122,8 +124,9 @@ def check_args(args: Args) -> None:
         )
 
 
-def env_kwargs(args: Args) -> dict[str, Any]:
-    """``--env-kwargs key:value ...`` as a dict (values parsed as YAML, as rl-zoo3 reads them)."""
+def env_kwargs(args: Args, own: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``--env-kwargs key:value ...`` as a dict (values parsed as YAML, as rl-zoo3 reads them),
+    with the env's ``randomize`` from the hyperparameter ``randomize`` of ``own`` if set there."""
     out: dict[str, Any] = {}
     for item in args.env_kwargs:
         key, sep, value = item.partition(":")
@@ -132,6 +135,13 @@ def env_kwargs(args: Args) -> dict[str, Any]:
         if key in ("task", "control_dt"):
             raise ValueError(f"env_kwargs must not set {key}: use --{key.replace('_', '-')}")
         out[key] = yaml.safe_load(value)
+    if own and own.get("randomize") is not None:
+        if "randomize" in out:
+            raise ValueError(
+                "randomize must be given once: as --env-kwargs randomize:... or as the "
+                "hyperparameter randomize, not both"
+            )
+        out["randomize"] = own["randomize"]
     return out
 
 

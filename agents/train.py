@@ -50,6 +50,12 @@ from .hyperparameters import action_scale
 
 __all__ = ["Args", "build_parser", "check_args", "hyperparams_of", "main", "parse_args", "train"]
 
+#: Offset of the training envs' reset seeds (``TRAIN_SEED_OFFSET + seed + i`` for sub-env i).
+TRAIN_SEED_OFFSET = 1_000_000
+
+#: Offset of the training envs' reset seeds (``TRAIN_SEED_OFFSET + seed + i`` for sub-env i).
+TRAIN_SEED_OFFSET = 1_000_000
+
 
 def build_parser():
     """The parser of ``python -m agents.train``: one ``--flag`` per field of :class:`Args`."""
@@ -65,7 +71,8 @@ def parse_args(argv: list[str] | None = None) -> Args:
 
 
 def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) -> VecEnv:
-    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **env_kwargs(args))
+    kwargs = env_kwargs(args, own)
+    env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **kwargs)
     scale = action_scale(own)
     if scale != 1.0:
         env = VecActionScale(env, scale)
@@ -210,6 +217,9 @@ def train(
     env = build_env(args, own, n_envs, gamma, training=True)
     model, env, resumed_from = make_model(args, own, kwargs, env)
     resumed = resumed_from is not None
+    # Training tasks from env reset seeds disjoint from every evaluation's (the benchmark's
+    # 0-9, the evaluation callback's 10_000 + seed): sub-env i resets with offset + seed + i.
+    env.seed(TRAIN_SEED_OFFSET + args.seed + (resumed_from or 0))
     done_steps = model.num_timesteps
     eval_env = build_env(args, own, 3, gamma, training=False)
     callbacks = [

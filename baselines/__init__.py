@@ -9,7 +9,7 @@
 - :func:`optimal_tracking`: the best open-loop torques for one episode (CasADi and IPOPT), the
   limit no policy can beat.
 
-:mod:`baselines.rollout` runs episodes (:func:`rollout`, :func:`rollout_vector`),
+:mod:`sphere_env.rollout` runs episodes (:func:`rollout`, :func:`rollout_vector`),
 :mod:`baselines.metrics` holds the step, tracking and torque metrics,
 :mod:`baselines.catalog` makes every controller by name;
 ``python -m studies.reproduce`` reproduces the paper's Section V.
@@ -22,13 +22,14 @@ Example
 >>> record = baselines.rollout(env, policy, seed=0)
 """
 
+from sphere_env.rollout import rollout, rollout_vector
+
 from .computed_torque import ComputedTorquePD
 from .follower3d import PathFollower3D
 from .fuzzy import FuzzyPD
 from .lqr import LQR
 from .metrics import step_metrics, summarize, torque_metrics, tracking_metrics
 from .mpc import MPC
-from .rollout import rollout, rollout_vector
 from .trajopt import optimal_tracking
 
 __all__ = [

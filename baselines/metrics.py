@@ -1,4 +1,4 @@
-"""Performance metrics of a closed-loop run (recorded by :mod:`baselines.rollout`).
+"""Performance metrics of a closed-loop run (recorded by :mod:`sphere_env.rollout`).
 
 - :func:`step_metrics`: rise time (10-90 %), overshoot and undershoot in %, 2 % settling time,
   peak -- the definitions of python-control's ``step_info`` (the tests compare against it);

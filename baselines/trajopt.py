@@ -177,9 +177,9 @@ def optimal_tracking(
 
     import sphere_env  # noqa: F401  (registers the ids)
     from sphere_env.dynamics import model_constants
+    from sphere_env.rollout import rollout
 
     from .catalog import make_controller
-    from .rollout import rollout
 
     if env_id not in ("SphereRoll-v0", "SphereRoll-v1"):
         raise ValueError(

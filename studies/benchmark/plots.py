@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import registry
 
-from baselines.rollout import rollout
+from sphere_env.rollout import rollout
 from sphere_env.trajectories import Step
 
 from ..common import plotting

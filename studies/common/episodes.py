@@ -1,7 +1,7 @@
 """Episodes of one policy on one env, task and control period, and their metrics.
 
 Shared by the studies: one episode per evaluation seed, all at once in the native vector env
-where there is one, run by :mod:`baselines.rollout`.
+where there is one, run by :mod:`sphere_env.rollout`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from gymnasium.envs.registration import registry
 
 import sphere_env  # noqa: F401  (registers the ids)
 from baselines.metrics import step_metrics, torque_metrics, tracking_metrics
-from baselines.rollout import rollout, rollout_vector
+from sphere_env.rollout import rollout, rollout_vector
 from sphere_env.trajectories import PAPER_CIRCLE
 
 __all__ = [
@@ -35,7 +35,7 @@ def task_argument(task: str):
 
 def run_vector(env_id, control_dt, task, seeds, policy, env_kwargs, info_keys=()) -> list[dict]:
     """One episode per seed, all at once in the native vector env
-    (:func:`baselines.rollout_vector`); ``task`` may be ``"paper_circle"``."""
+    (:func:`sphere_env.rollout.rollout_vector`); ``task`` may be ``"paper_circle"``."""
     return rollout_vector(
         env_id, seeds, policy, control_dt, info_keys, task=task_argument(task), **env_kwargs
     )

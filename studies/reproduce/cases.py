@@ -8,9 +8,9 @@ from collections.abc import Callable
 import gymnasium as gym
 
 from baselines import LQR, ComputedTorquePD, FuzzyPD
-from baselines.rollout import rollout
 from sphere_env.dynamics import GROUND_SIGNS
 from sphere_env.params import SphereParams
+from sphere_env.rollout import rollout
 from sphere_env.trajectories import PAPER_CIRCLE, Step
 
 __all__ = ["Case", "build_cases", "run_case", "run_cases"]

@@ -7,12 +7,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from baselines.rollout import rollout
 from sphere_env.analysis import radius_of_curvature
 from sphere_env.dynamics import GROUND_SIGNS, ground_velocity
 from sphere_env.params import SphereParams
 from sphere_env.robot3d import SphereRoll3DEnv
 from sphere_env.robot3d.kinematics import QPOS_ALPHA, QPOS_BETA
+from sphere_env.rollout import rollout
 from sphere_env.sphere_roll import SphereRollEnv
 from sphere_env.trajectories import Step
 

@@ -22,7 +22,8 @@ pytest.importorskip("psycopg")
 pgserver = pytest.importorskip("pgserver")
 
 from agents.hyperparameters import load_hyperparams, resolve_hyperparams  # noqa: E402
-from agents.tune import database_url, main, make_storage  # noqa: E402
+from agents.storage import database_url, make_storage  # noqa: E402
+from agents.tune import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 # A tiny PPO (as in test_tune.py): 4 envs x 64 steps per rollout, two evaluations per trial.

@@ -21,11 +21,7 @@ import numpy as np
 
 from .base import AxisModel, BasePolicy, check_real, decode
 
-__all__ = ["ComputedTorquePD", "TUNED_GAINS", "regularized_inverse"]
-
-#: Tuned gains (the benchmark's ``CT-tuned``): critically damped at 3 rad/s, picked from a
-#: small grid on SphereRoll-v0's circle and step.
-TUNED_GAINS = {"kp": 9.0, "kv": 6.0}
+__all__ = ["ComputedTorquePD", "regularized_inverse"]
 
 
 def regularized_inverse(numerator, gain, min_gain):

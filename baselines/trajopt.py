@@ -199,14 +199,14 @@ def optimal_tracking(
     k = model_constants(base.params, model)
 
     # Warm starts: the closed-loop episodes of the classical policies, best first.
-    tries = {
-        name: rollout(
-            env,
-            make_controller(name, env_id, base.control_dt, params=base.params),
-            seed=seed,
-            attributes=("state",),
-        )
+    policies = {
+        name: make_controller(name, env_id, base.control_dt, params=base.params)
         for name in WARM_START_POLICIES
+    }
+    tries = {
+        name: rollout(env, policy, seed=seed, attributes=("state",))
+        for name, policy in policies.items()
+        if policy is not None  # the tuned LQR exists at its tuned periods only
     }
     scores = {name: _rms(ep["position"], ep["reference"]) for name, ep in tries.items()}
     ranked = sorted((n for n in scores if math.isfinite(scores[n])), key=scores.get)

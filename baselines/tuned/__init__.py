@@ -20,7 +20,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-__all__ = ["CONTROLLERS", "TUNED_DIR", "tuned_entry", "tuned_params"]
+__all__ = ["CONTROLLERS", "TUNED_DIR", "tuned_entry", "tuned_params", "tuned_tables"]
 
 TUNED_DIR = Path(__file__).resolve().parent
 #: Controller names accepted by :func:`tuned_params` (and their data files).
@@ -83,3 +83,8 @@ def tuned_params(controller: str, env_id: str, control_dt: float) -> dict[str, A
         ``"ct"``.
     """
     return tuned_entry(controller, env_id, control_dt)["params"]
+
+
+def tuned_tables() -> dict[str, dict[str, Any]]:
+    """Every controller's tuned entries (parameters, score, budget, command), as shipped."""
+    return {c: json.loads(json.dumps(_table(c)["entries"])) for c in CONTROLLERS}

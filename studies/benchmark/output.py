@@ -6,8 +6,8 @@ import dataclasses
 from pathlib import Path
 
 from agents import available
-from baselines.computed_torque import TUNED_GAINS
 from baselines.lqr import TUNED_WEIGHTS
+from baselines.tuned import tuned_tables
 
 from ..common import reports
 from . import seeds, verdict
@@ -56,8 +56,8 @@ def write_outputs(
         {
             "config": dataclasses.asdict(cfg),
             "conditions": CONDITIONS,
-            "ct_tuned": TUNED_GAINS,
-            "lqr_tuned": TUNED_WEIGHTS,
+            "tuned": tuned_tables(),
+            "lqr_circle": TUNED_WEIGHTS,
             "pretrained": agents_info,
             "best_on_paper_circle": best_by_family(summary),
             "summary": summary,

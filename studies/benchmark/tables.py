@@ -5,19 +5,20 @@ from __future__ import annotations
 from collections import defaultdict
 
 from ..common import reports
-from ..common.policies import CLASSICAL, LEARNED
+from ..common.policies import CLASSICAL, LEARNED, TEST_TUNED
 from .limits import ratio_cells
 
 
 def best_by_family(summary: list[dict], task: str = "paper_circle") -> list[dict]:
-    """Per (env, control_dt): the best classical and the best learned policy on ``task``."""
+    """Per (env, control_dt): the best classical (tuned on training tasks or not tuned) and the
+    best learned policy on ``task``."""
     cells: dict[tuple, dict] = defaultdict(dict)
     for s in summary:
         if s["task"] == task and s["condition"] == "nominal":
             cells[(s["env"], s["control_dt"])][s["policy"]] = s["rms_error_mean"]
     out = []
     for (env_id, dt), by_policy in cells.items():
-        classical = {p: v for p, v in by_policy.items() if p in CLASSICAL}
+        classical = {p: v for p, v in by_policy.items() if p in CLASSICAL and p not in TEST_TUNED}
         learned = {p: v for p, v in by_policy.items() if p in LEARNED}
         entry = {"env": env_id, "control_dt": dt}
         for fam, d in (("classical", classical), ("learned", learned)):

@@ -21,9 +21,19 @@ from agents.shipped import find_pretrained
 from baselines.catalog import CONTROLLERS, make_controller
 from sphere_env.params import SphereParams, as_params
 
-__all__ = ["CLASSICAL", "LEARNED", "POLICIES", "MPC_MIN_DT", "load_factory", "make_policy"]
+__all__ = [
+    "CLASSICAL",
+    "LEARNED",
+    "MPC_MIN_DT",
+    "POLICIES",
+    "TEST_TUNED",
+    "load_factory",
+    "make_policy",
+]
 
 CLASSICAL = CONTROLLERS
+#: Tuned on a test task (the paper circle): shown, never the classical reference.
+TEST_TUNED = ("LQR-circle",)
 LEARNED = ("PPO", "SAC", "PPO-3D")
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.

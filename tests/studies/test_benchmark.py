@@ -54,6 +54,7 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
         "LQR",
         "LQR-tuned",
         "MPC",
+        "LQR-circle",
         "PPO",
     }  # no SAC
     doc = json.loads((tmp_path / "results.json").read_text())
@@ -69,7 +70,8 @@ def test_quick_benchmark_writes_everything(tmp_path, agent_dir):
     ct = [r for r in doc["rows"] if r["policy"] == "CT-paper" and r["condition"] == "nominal"]
     assert all(r["failed"] for r in ct)
     best = doc["best_on_paper_circle"][0]
-    assert best["best_classical"] == "LQR-tuned" and best["best_learned"] == "PPO"
+    # the reference is never the LQR tuned on the paper circle itself
+    assert best["best_classical"] in {"LQR-tuned", "MPC"} and best["best_learned"] == "PPO"
     tuned = next(
         r
         for r in doc["rows"]

@@ -377,6 +377,7 @@ def write_index(directory: str | Path | None = None) -> Path:
     folders = [("", directory)] + [
         (f"seeds/{f.name}/", f) for f in sorted((directory / "seeds").glob("seed*"))
     ]
+    notes = []
     for prefix, folder in folders:
         for algo, env_id, dt in available(folder):
             stem = file_stem(algo, env_id, dt)
@@ -396,6 +397,10 @@ def write_index(directory: str | Path | None = None) -> Path:
                 f"{tr.get('seed', '?')} | {'?' if rms is None else f'{1000 * rms:.1f}'} | "
                 f"`{tr.get('command', '?')}` |"
             )
+            if tr.get("note"):
+                notes.append(f"- `{prefix}{stem}.pt`: {tr['note']}.")
+    if notes:
+        lines += ["", "Notes (`training.note` of the metadata):", "", *notes]
     lines += [
         "",
         "`seeds/seed<N>/`: agents of other training seeds with the same hyperparameters, for the",

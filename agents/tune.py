@@ -16,7 +16,7 @@ overrides). The search space holds the training reward (``squared_error_weight``
 domain-randomization range (``randomize``) besides the algorithm's settings. After every
 evaluation of ``agents.train`` (every ``--eval-freq`` steps) the trial scores the deterministic
 policy by :func:`tracking_score`: minus the mean penalized RMS tracking error (m) on the
-training tasks of :mod:`baselines.tuning` (random step, line and circle tasks at env reset seeds
+training tasks of :mod:`sphere_env.protocol` (random step, line and circle tasks at env reset seeds
 100-109, disjoint from the benchmark's evaluation seeds, on the nominal plant and on randomized
 ones), the objective the classical controllers are tuned with too, independent of the sampled
 training reward. The score is reported to Optuna; a trial is pruned when it falls below the
@@ -188,16 +188,16 @@ def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 
     action_scale : float
         agents.train's ``action_scale`` of the run (the policy's actions are multiplied by it).
     **kwargs
-        Passed to :func:`baselines.tuning.training_score` (``seeds``, ``tasks``, ``plants``);
+        Passed to :func:`sphere_env.protocol.training_score` (``seeds``, ``tasks``, ``plants``);
         default: the training tasks, nominal and randomized plants.
 
     Returns
     -------
     float
         ``-mean(penalized RMS)``: 0 is perfect tracking, a failed episode counts 1-2 m
-        (``baselines.tuning.penalized_rms``).
+        (``sphere_env.protocol.penalized_rms``).
     """
-    from baselines.tuning import training_score
+    from sphere_env.protocol import training_score
 
     from .pretrained import policy_from_sb3
 

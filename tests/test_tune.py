@@ -128,7 +128,7 @@ def test_tracking_score_is_the_rms_error_of_a_rollout():
     from agents.envs import make_sb3_env
     from agents.tune import tracking_score
     from baselines.metrics import tracking_metrics
-    from baselines.tuning import FAIL_ERROR
+    from sphere_env.protocol import FAIL_ERROR
 
     venv = VecNormalize(make_sb3_env("SphereRoll-v1", "mixed", 3, control_dt=0.1))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")

@@ -1,4 +1,4 @@
-"""The shared tuning objective (baselines.tuning), the classical tuner and the tuned-value files."""
+"""The shared tuning objective (sphere_env.protocol), the classical tuner, the tuned values."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ pytest.importorskip("scipy")
 
 from baselines import LQR, rollout  # noqa: E402
 from baselines.metrics import tracking_metrics  # noqa: E402
-from baselines.tuning import (  # noqa: E402
+from sphere_env.protocol import (  # noqa: E402
     FAIL_PENALTY,
     TRAIN_SEEDS,
     episode_scores,

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from baselines import LQR, MPC, ComputedTorquePD
-from baselines.tuning import (
+from sphere_env.protocol import (
     FAIL_ERROR,
     FAIL_PENALTY,
     PLANTS,
@@ -66,7 +66,7 @@ def make_controller(family: str, env_id: str, control_dt: float, params: Mapping
 
 def training_score(family, env_id, control_dt, params, **kwargs) -> tuple[float, dict]:
     """``(mean penalized RMS error (m), record)`` of ``family`` with ``params`` on the training
-    tasks (:func:`baselines.tuning.training_score`); a controller that cannot be built (e.g. LQR
+    tasks (:func:`sphere_env.protocol.training_score`); a controller that cannot be built (e.g. LQR
     weights with no stabilizing solution) scores :data:`FAIL_PENALTY`."""
     try:
         policy = make_controller(family, env_id, control_dt, params)

@@ -18,8 +18,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import sphere_env  # noqa: F401  (registers the env ids)
-
 __all__ = [
     "FAIL_ERROR",
     "FAIL_PENALTY",

@@ -18,8 +18,6 @@ from typing import Any
 
 import numpy as np
 
-import sphere_env  # noqa: F401  (registers the env ids)
-
 from .rollout import rollout_vector
 
 __all__ = [

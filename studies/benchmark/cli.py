@@ -111,10 +111,13 @@ def main(argv: list[str] | None = None) -> int:
         )
     seed_study = run_seed_study(cfg, **parallel)
     verdict_rows = verdict.run(cfg, **parallel) if cfg.verdict and cfg.seed_episodes else []
+    verdict_summary = verdict.summarize(verdict_rows, **parallel) if verdict_rows else None
     wall = time.time() - start
     print_tables(summary, cfg.policies)
     limits = optimal_rows(cfg, summary)
     print_optimal(limits, cfg.policies)
-    write_outputs(Path(ns.out), cfg, rows, summary, traces, seed_study, limits, verdict_rows)
+    write_outputs(
+        Path(ns.out), cfg, rows, summary, traces, seed_study, limits, verdict_rows, verdict_summary
+    )
     print(f"{len(rows)} episodes in {wall:.0f} s; results in {ns.out}/")
     return 0

@@ -25,12 +25,14 @@ def write_outputs(
     seed_study=((), ()),
     limits=None,
     verdict_rows=(),
+    verdict_summary=None,
 ) -> None:
     """Write the results; no wall-clock fields, so the same run gives the same files."""
     out.mkdir(parents=True, exist_ok=True)
     if verdict_rows:
         conditions = ("nominal", *cfg.conditions)
-        verdict_summary = verdict.summarize(list(verdict_rows))
+        if verdict_summary is None:
+            verdict_summary = verdict.summarize(list(verdict_rows))
         reports.write_json(out / "verdict.json", {"summary": verdict_summary})
         reports.write_csv(out / "verdict_runs.csv", list(verdict_rows))
         text = verdict.markdown(verdict_summary, cfg.seed_episodes, conditions)

@@ -26,6 +26,7 @@ Needs the ``stats`` extra (rliable).
 from __future__ import annotations
 
 import math
+import zlib
 from collections import defaultdict
 
 import numpy as np
@@ -151,10 +152,10 @@ def _score_matrix(rows: list[dict]) -> np.ndarray:
     return np.array([by_task[t] for t in TEST_TASKS if t in by_task]).T
 
 
-def _metrics():
-    from rliable import metrics
-
-    return metrics
+def _rng(key: str):
+    """A bootstrap generator of its own per estimate (rliable takes a RandomState), so the
+    intervals do not depend on how the estimates are spread over workers."""
+    return np.random.RandomState(zlib.crc32(key.encode()))
 
 
 def _interval_estimates(score_dict, func, reps: int, rng):
@@ -171,24 +172,49 @@ def _interval_estimates(score_dict, func, reps: int, rng):
         return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=rng)
 
 
-def summarize(rows: list[dict], reps: int = 2000) -> list[dict]:
+def _iqm(scores: np.ndarray) -> np.ndarray:
+    from rliable import metrics
+
+    return np.array([metrics.aggregate_iqm(scores)])
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """rliable's ``P(X > Y)`` averaged over the tasks (the Mann-Whitney U over ``n m``, ties
+    counting one half), vectorized: ``x`` is (runs, tasks), ``y`` (other runs, tasks)."""
+    greater = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
+    ties = (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
+    return float(np.mean(greater + 0.5 * ties))
+
+
+def iqm_interval(key: str, errors: np.ndarray, reps: int) -> tuple[float, float, float]:
+    """``(IQM, low, high)`` of the errors ``(runs, tasks)``, 95 % stratified bootstrap."""
+    point, ci = _interval_estimates({key: -errors}, _iqm, reps, _rng(key))  # higher is better
+    return float(-point[key][0]), float(-ci[key][1, 0]), float(-ci[key][0, 0])
+
+
+def improvement_interval(key: str, mine, theirs, reps: int) -> tuple[float, float, float]:
+    """``(P, low, high)``: the probability that a run with errors ``mine`` beats one with
+    errors ``theirs``, 95 % stratified bootstrap."""
+    pairs = {key: (-mine, -theirs)}
+    point, ci = _interval_estimates(pairs, probability_of_improvement, reps, _rng(key))
+    low, high = np.ravel(ci[key])
+    return float(point[key]), float(low), float(high)
+
+
+def summarize(rows: list[dict], reps: int = 2000, jobs=1, scheduler=None) -> list[dict]:
     """Per cell, condition and family: IQM [95 % CI] (m), runs, failures, and for the learned
-    families the probability of improvement over the strongest classical family."""
+    families the probability of improvement over the strongest classical family; the
+    estimates run on ``jobs`` processes or a Dask cluster."""
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         groups[(r["env"], r["control_dt"], r["condition"], r["family"])].append(r)
     scores = {key: _score_matrix(group) for key, group in groups.items()}
-    rng = np.random.RandomState(0)  # rliable's bootstrap takes a RandomState
-    iqm_point, iqm_ci = _interval_estimates(
-        {str(k): -v for k, v in scores.items()},  # higher is better for rliable
-        lambda x: np.array([_metrics().aggregate_iqm(x)]),
-        reps,
-        rng,
-    )
+    keys = list(groups)
+    work = [(repr(key), scores[key], reps) for key in keys]
+    estimates = run_map(iqm_interval, work, jobs, scheduler)
     out = []
-    for key, group in groups.items():
+    for key, (point, low, high) in zip(keys, estimates, strict=True):
         env_id, dt, cond, family = key
-        point, (high, low) = -iqm_point[str(key)][0], -iqm_ci[str(key)][:, 0]
         out.append(
             {
                 "env": env_id,
@@ -196,41 +222,33 @@ def summarize(rows: list[dict], reps: int = 2000) -> list[dict]:
                 "condition": cond,
                 "family": family,
                 "kind": "learned" if family in LEARNED_FAMILIES else "classical",
-                "iqm": float(point),
-                "iqm_low": float(low),
-                "iqm_high": float(high),
+                "iqm": point,
+                "iqm_low": low,
+                "iqm_high": high,
                 "runs": int(scores[key].size),
-                "training_seeds": sorted({r["training_seed"] for r in group}, key=str),
-                "failed": int(sum(r["failed"] for r in group)),
+                "training_seeds": sorted({r["training_seed"] for r in groups[key]}, key=str),
+                "failed": int(sum(r["failed"] for r in groups[key])),
             }
         )
-    _add_improvement(out, scores, reps, rng)
-    return out
-
-
-def _add_improvement(summary: list[dict], scores: dict, reps: int, rng) -> None:
-    """P(a learned run beats a run of the strongest classical family), per condition."""
-    nominal = defaultdict(dict)
-    for s in summary:
+    nominal: dict[tuple, dict] = defaultdict(dict)
+    for s in out:
         if s["condition"] == "nominal" and s["kind"] == "classical":
             nominal[(s["env"], s["control_dt"])][s["family"]] = s["iqm"]
-    pairs = {}
-    for s in summary:
-        best = nominal.get((s["env"], s["control_dt"]))
-        if s["kind"] != "learned" or not best:
-            continue
-        rival = min(best, key=best.get)
-        s["rival"] = rival
-        mine = scores[(s["env"], s["control_dt"], s["condition"], s["family"])]
-        theirs = scores[(s["env"], s["control_dt"], s["condition"], rival)]
-        pairs[str(id(s))] = (-mine, -theirs)
-    if not pairs:
-        return
-    point, ci = _interval_estimates(pairs, _metrics().probability_of_improvement, reps, rng)
-    for s in summary:
-        if str(id(s)) in point:
-            s["p_improvement"] = float(point[str(id(s))])
-            s["p_low"], s["p_high"] = (float(v) for v in np.ravel(ci[str(id(s))]))
+    learned = [
+        s for s in out if s["kind"] == "learned" and nominal.get((s["env"], s["control_dt"]))
+    ]
+    work = []
+    for s in learned:
+        best = nominal[(s["env"], s["control_dt"])]
+        s["rival"] = min(best, key=best.get)
+        cell = (s["env"], s["control_dt"], s["condition"])
+        key = repr((*cell, s["family"], s["rival"]))
+        work.append((key, scores[(*cell, s["family"])], scores[(*cell, s["rival"])], reps))
+    for s, (p, low, high) in zip(
+        learned, run_map(improvement_interval, work, jobs, scheduler), strict=True
+    ):
+        s["p_improvement"], s["p_low"], s["p_high"] = p, low, high
+    return out
 
 
 def profiles(rows: list[dict]) -> dict[tuple, np.ndarray]:
@@ -275,7 +293,8 @@ def markdown(summary: list[dict], episodes: int, conditions) -> str:
                 text = f"{fmt_mm(s['iqm'])} [{fmt_mm(s['iqm_low'])}, {fmt_mm(s['iqm_high'])}]"
                 cells_.append(text + mark)
             seeds = cell.get((family, "nominal"), {}).get("training_seeds", [None])
-            label = family if seeds == [None] else f"{family} ({len(seeds)} seeds)"
+            count = len(seeds)
+            label = family if seeds == [None] else f"{family} ({count} seed{'s' * (count > 1)})"
             body.append([label, *cells_])
         lines += ["", f"## {env_id}, control period {dt:g} s", ""]
         lines.append(markdown_grid(["family", *conditions], body))

@@ -56,6 +56,14 @@ def test_iqm_and_probability_of_improvement_match_direct_computations():
     ppo = summary["PPO"]
     assert ppo["rival"] == "LQR-tuned"
     assert ppo["p_improvement"] == pytest.approx(direct, abs=1e-12)
+    # the vectorized estimate is rliable's own (Mann-Whitney U per task)
+    from rliable import metrics
+
+    x = -learned.transpose(0, 2, 1).reshape(-1, 4)
+    y = -classical.transpose(0, 2, 1).reshape(-1, 4)
+    assert verdict.probability_of_improvement(x, y) == pytest.approx(
+        metrics.probability_of_improvement(x, y), abs=1e-12
+    )
     assert ppo["p_low"] <= ppo["p_improvement"] <= ppo["p_high"]
 
 

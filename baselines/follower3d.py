@@ -67,7 +67,7 @@ class PathFollower3D(BasePolicy):
     estimate (rad), the last sideways velocity (m/s) and the "rolling away" flag.
     """
 
-    state_size = 3
+    state_size = 5
 
     def __init__(
         self,
@@ -79,6 +79,7 @@ class PathFollower3D(BasePolicy):
     ):
         self.control_dt = check_real(control_dt, "control_dt")
         self.lqr = LQR(self.control_dt, params)
+        self.tilt_lqr = LQR(self.control_dt, params, state_weights=(30.0, 0.0, 1.0, 0.1))
         self.axis_model = self.lqr.axis_model
         self.params = self.lqr.params
         self.radius = self.params.radius
@@ -95,6 +96,21 @@ class PathFollower3D(BasePolicy):
         # the lateral error and heading error the path regulator acts on are clipped to these
         self.max_lateral, self.max_heading = 0.3, 0.6
         self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
+        # pursuit of a point ahead on the path (bounded tilt): entered past these heading
+        # and lateral errors or near max_tilt, left for the path regulator below the next ones
+        self.enter_heading, self.leave_heading = np.radians(45.0), np.radians(15.0)
+        self.enter_lateral, self.leave_lateral = 0.25, 0.05
+        self.guard_time, self.schedule_on_robot = 0.3, True
+        self.tilt_guard = np.radians(5.0)  # the regulator hands over at max_tilt - tilt_guard
+        # look-ahead of the pursued point (m, s, rad of the reference's turn)
+        self.lookahead, self.lookahead_time, self.max_lookahead_turn = 0.3, 1.0, 1.2
+        self.max_lookahead = 2.0
+        self.tilt_margin, self.max_tilt_step = np.radians(10.0), 0.1
+        self.tilt_time, self.max_tilt_rate = 0.3, 0.5
+        # pursuit speed: the reference's plus the along-track error over catch_time, at most
+        # max_speed and the speed at which the turn's lateral acceleration is max_lateral_accel
+        self.flip_sine = np.sin(np.radians(15.0))
+        self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -116,6 +132,9 @@ class PathFollower3D(BasePolicy):
         obs64 = obs.astype(np.float64)
         modified, new_state, on_path = self._virtual_observation(obs64, state)
         tau = self.lqr.torque(modified)
+        pursue = new_state[:, 3] > 0.5
+        if pursue.any():  # the lean axis holds the pursuit's tilt with its own, stiffer LQR
+            tau[pursue, 1] = self.tilt_lqr.torque(modified[pursue])[:, 1]
         if on_path.any():
             tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
         return tau, new_state
@@ -150,8 +169,10 @@ class PathFollower3D(BasePolicy):
             ],
             axis=1,
         )
+        # scheduled on the robot's own speed: the tilt turns it at that speed, not the path's
+        rolling = np.abs(o[:, 7]) if self.schedule_on_robot else speed
         gain = np.stack(
-            [np.interp(speed, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
+            [np.interp(rolling, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
         )
         return m * (tau_d - np.sum(gain * x, axis=1))
 
@@ -184,31 +205,104 @@ class PathFollower3D(BasePolicy):
 
         # moving reference: the drive axis tracks its speed and along-track error
         along = ex * ux + ey * uy
-        direction = np.where(uy >= 0.0, 1.0, -1.0)
-        forward = np.where(
-            moving,
-            direction * np.clip(along, -self.path_error_cap, self.path_error_cap),
-            forward,
+        # roll the way the reference runs; keep the last way until it runs clearly against it
+        last = state[:, 4]
+        direction = np.where(
+            (last != 0.0) & (last * uy > -self.flip_sine * speed_ref),
+            np.sign(last),
+            np.where(uy >= 0.0, 1.0, -1.0),
         )
-        vel_err = np.where(moving, direction * speed_ref - vy, vel_err)
-        accel = np.where(moving, direction * (o[:, 4] * ux + o[:, 5] * uy), accel)
+        heading_error = np.arctan2(np.abs(ux), direction * uy)
+        lateral_error = np.abs(ex * uy - ey * ux)
+        guard = self.max_tilt - self.tilt_guard
+        was_pursuing = state[:, 3] > 0.5
+        enter = (
+            (heading_error > self.enter_heading)
+            | (lateral_error > self.enter_lateral)
+            | (np.abs(tilt - self.guard_time * vx / self.radius) > guard)
+        )
+        leave = (
+            (heading_error < self.leave_heading)
+            & (lateral_error < self.leave_lateral)
+            & (np.abs(tilt) < guard - self.tilt_guard)
+        )
+        pursue = moving & (enter | (was_pursuing & ~leave))
+        pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
+        path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
+        pursuit_forward = direction * np.clip(
+            along, -self.pursuit_error_cap, self.pursuit_error_cap
+        )
+        forward = np.where(moving, np.where(pursue, pursuit_forward, path_forward), forward)
+        vel_err = np.where(
+            moving, np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy, vel_err
+        )
+        path_accel = direction * (o[:, 4] * ux + o[:, 5] * uy)
+        accel = np.where(moving, path_accel, accel)
+        target_tilt = np.where(
+            pursue, pursuit_tilt, np.clip(-np.arctan(kappa * radius), -self.max_tilt, self.max_tilt)
+        )
 
-        target_tilt = np.clip(-np.arctan(kappa * radius), -self.max_tilt, self.max_tilt)
         aligned = moving & (np.abs(vrx) <= np.abs(vry) * np.tan(self.align))
         near = np.where(
             moving, aligned & (np.sqrt(dist2) < self.align_error), np.sqrt(dist2) < self.capture
         )
         out = o.copy()
-        keep = near  # the LQR on the observation as it is, else the laws above
+        keep = near & ~pursue  # the LQR on the observation as it is, else the laws above
         out[:, 1] = np.where(keep, ey, forward)
         out[:, 3] = np.where(keep, o[:, 3], vel_err)
         out[:, 5] = np.where(keep, o[:, 5], accel)
         # lean axis: hold the target tilt (a lateral "position" R * tilt), no sideways drift
-        out[:, 0] = np.where(keep, ex, radius * (tilt - target_tilt))
-        out[:, 2] = np.where(keep, o[:, 2], -vx)
-        out[:, 4] = np.where(keep, o[:, 4], 0.0)
-        on_path = moving & ~keep
-        return out, np.stack([tilt, vx, away.astype(np.float64)], axis=1), on_path
+        # in pursuit the lean axis tracks a tilt rate toward the target tilt, bounded
+        tilt_rate = np.clip(
+            (target_tilt - tilt) / self.tilt_time, -self.max_tilt_rate, self.max_tilt_rate
+        )
+        tilt_step = np.clip(tilt - target_tilt, -self.max_tilt_step, self.max_tilt_step)
+        out[:, 0] = np.where(keep, ex, radius * np.where(pursue, tilt_step, tilt - target_tilt))
+        out[:, 2] = np.where(keep, o[:, 2], np.where(pursue, -radius * tilt_rate, 0.0) - vx)
+        # a turn at the target tilt accelerates the centre sideways: fed forward, as on a path
+        turn_accel = np.where(pursue, -vy * vy * np.tan(target_tilt) / radius, 0.0)
+        out[:, 4] = np.where(keep, o[:, 4], turn_accel)
+        on_path = moving & ~keep & ~pursue
+        new_state = np.stack(
+            [tilt, vx, away, pursue, np.where(moving, direction, 0.0)], axis=1
+        ).astype(np.float64)
+        return out, new_state, on_path
+
+    def _pursuit(self, o, tilt, direction, along):
+        """Tilt and speed that pursue a point ahead on the moving reference's path.
+
+        The point lies ``max(lookahead, speed * lookahead_time)`` m ahead of the reference,
+        on the circle its velocity and acceleration define (a line without acceleration).
+        The tilt is pure pursuit's, bounded by ``max_tilt``: the tightest turn toward the point
+        when it lies behind the robot's rolling direction.
+        """
+        radius = self.radius
+        vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
+        ax, ay = o[:, 4], o[:, 5]
+        speed = np.maximum(np.hypot(vrx, vry), _MOVING)
+        omega = (vrx * ay - vry * ax) / speed**2  # the reference's turn rate, counterclockwise
+        # the point lookahead m past the robot's foot on the path, which lies along m behind
+        # the reference
+        ahead = np.maximum(self.lookahead, speed * self.lookahead_time) - along
+        horizon = np.clip(ahead, -self.max_lookahead, self.max_lookahead) / speed
+        limit = self.max_lookahead_turn / np.maximum(np.abs(omega), 1e-9)
+        horizon = np.clip(horizon, -limit, limit)
+        turn = omega * horizon
+        small = np.abs(turn) < 1e-6
+        safe = np.where(small, 1.0, omega)
+        s = np.where(small, horizon, np.sin(turn) / safe)
+        c = np.where(small, 0.5 * omega * horizon**2, (1.0 - np.cos(turn)) / safe)
+        px = o[:, 0] + s * vrx - c * vry
+        py = o[:, 1] + s * vry + c * vrx
+        kappa = 2.0 * px / np.maximum(px * px + py * py, 0.05**2)
+        tightest = np.tan(self.max_tilt - self.tilt_margin) / radius
+        kappa = np.where(direction * py < 0.0, np.where(px >= 0.0, 1.0, -1.0) * tightest, kappa)
+        bound = self.max_tilt - self.tilt_margin
+        target = np.clip(-np.arctan(kappa * radius), -bound, bound)
+        wanted = np.clip(speed + along / self.catch_time, 0.0, self.max_speed)
+        curvature = np.tan(np.maximum(np.abs(target), np.abs(tilt))) / radius
+        turn_speed = np.sqrt(self.max_lateral_accel / np.maximum(curvature, 1e-9))
+        return target, np.minimum(wanted, turn_speed)
 
     def __repr__(self) -> str:
         return (

@@ -229,10 +229,7 @@ class PathFollower3D(BasePolicy):
         pursue = moving & (enter | (was_pursuing & ~leave))
         pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
         path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
-        pursuit_forward = direction * np.clip(
-            along, -self.pursuit_error_cap, self.pursuit_error_cap
-        )
-        forward = np.where(moving, np.where(pursue, pursuit_forward, path_forward), forward)
+        forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
         vel_err = np.where(
             moving, np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy, vel_err
         )

@@ -103,8 +103,8 @@ class PathFollower3D(BasePolicy):
         self.guard_time, self.schedule_on_robot = 0.3, True
         self.tilt_guard = np.radians(5.0)  # the regulator hands over at max_tilt - tilt_guard
         # look-ahead of the pursued point (m, s, rad of the reference's turn)
-        self.lookahead, self.lookahead_time, self.max_lookahead_turn = 0.3, 1.0, 1.2
-        self.max_lookahead = 2.0
+        self.lookahead, self.lookahead_time, self.max_lookahead_turn = 0.2, 1.0, 1.2
+        self.max_lookahead, self.max_speed_error = 2.0, 0.2
         self.tilt_margin, self.max_tilt_step = np.radians(10.0), 0.1
         self.tilt_time, self.max_tilt_rate = 0.3, 0.5
         # pursuit speed: the reference's plus the along-track error over catch_time, at most
@@ -170,7 +170,7 @@ class PathFollower3D(BasePolicy):
             axis=1,
         )
         # scheduled on the robot's own speed: the tilt turns it at that speed, not the path's
-        rolling = np.abs(o[:, 7]) if self.schedule_on_robot else speed
+        rolling = np.minimum(np.abs(o[:, 7]), speed) if self.schedule_on_robot else speed
         gain = np.stack(
             [np.interp(rolling, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
         )
@@ -230,9 +230,11 @@ class PathFollower3D(BasePolicy):
         pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
         path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
         forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
-        vel_err = np.where(
-            moving, np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy, vel_err
-        )
+        # the speed error is capped too: a reference that runs away from rest is caught up with
+        # at a bounded acceleration, the pendulum well below horizontal
+        speed_err = np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy
+        speed_err = np.clip(speed_err, -self.max_speed_error, self.max_speed_error)
+        vel_err = np.where(moving, speed_err, vel_err)
         path_accel = direction * (o[:, 4] * ux + o[:, 5] * uy)
         accel = np.where(moving, path_accel, accel)
         target_tilt = np.where(

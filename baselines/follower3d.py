@@ -24,7 +24,23 @@ Three laws, chosen per robot and step:
   rolling at speed ``V`` -- the decoupled lean axis (tilt = its rolling angle ``q1``, the
   pendulum, their rates) plus the heading error ``theta`` and the lateral error ``d`` to the
   reference's tangent line, ``d theta / dt = -V q1 / R``, ``d d / dt = -V theta + R dq1 / dt``
-  -- discretized at the control period, its gain interpolated in ``V`` over a grid;
+  -- discretized at the control period, its gain interpolated over a grid in ``V``, the
+  smaller of the robot's and the reference's speed;
+- a moving reference that runs more than ``enter_heading`` off the rolling direction, or
+  lies more than ``enter_lateral`` m off its tangent line, or with the tilt (predicted
+  ``guard_time`` s ahead) past ``max_tilt - tilt_guard``: pursuit of the point
+  ``max(lookahead, V lookahead_time)`` m ahead of the robot's foot on the path (on the circle
+  the reference's velocity and acceleration define), until the heading error, the lateral
+  error and the tilt are back below ``leave_heading``, ``leave_lateral`` and
+  ``max_tilt - 2 tilt_guard``. Its tilt is pure pursuit's, bounded by
+  ``max_tilt - tilt_margin``, reached at no more than ``max_tilt_rate`` by a stiffer lean
+  LQR (``tilt_lqr``) with the turn's sideways acceleration fed forward. Its speed is the
+  reference's plus the along-track error over ``catch_time``, at most ``max_speed`` and the
+  speed whose lateral acceleration on the turn is ``max_lateral_accel``: the robot slows in
+  tight turns and waits when it is ahead of the reference;
+- on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
+  so that a reference that runs away from rest is caught up with at a bounded acceleration
+  (the pendulum, which the acceleration leans, stays well below horizontal);
 - a moving reference within ``align_error`` m and ``align`` rad of the rolling direction:
   the heading-frame LQR unchanged, which tracks the paper's circle as on the decoupled model.
 """
@@ -63,8 +79,12 @@ class PathFollower3D(BasePolicy):
     -----
     ``predict(observation, state=None, episode_start=None)`` returns ``(action, state)``;
     pass ``state`` back at the next step, with ``episode_start`` True where an episode has
-    just begun (SB3's ``evaluate_policy`` does both). ``state`` has shape ``(n, 3)``: the tilt
-    estimate (rad), the last sideways velocity (m/s) and the "rolling away" flag.
+    just begun (SB3's ``evaluate_policy`` does both). ``state`` has shape ``(n, 5)``: the tilt
+    estimate (rad), the last sideways velocity (m/s), the "rolling away" flag, the pursuit
+    flag and the rolling direction (+1 forward, -1 backward, 0 not yet chosen).
+
+    The constants of the laws (see the module docstring) are attributes set in the
+    constructor; a changed ``control_dt``, ``params`` or ``path_weights`` needs a new instance.
     """
 
     state_size = 5
@@ -96,21 +116,26 @@ class PathFollower3D(BasePolicy):
         # the lateral error and heading error the path regulator acts on are clipped to these
         self.max_lateral, self.max_heading = 0.3, 0.6
         self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
-        # pursuit of a point ahead on the path (bounded tilt): entered past these heading
-        # and lateral errors or near max_tilt, left for the path regulator below the next ones
+        # pursuit of a point ahead on the path (bounded tilt): entered past these heading and
+        # lateral errors, or with the tilt guard_time s ahead past max_tilt - tilt_guard; left
+        # for the path regulator below the next ones and max_tilt - 2 tilt_guard
         self.enter_heading, self.leave_heading = np.radians(45.0), np.radians(15.0)
         self.enter_lateral, self.leave_lateral = 0.25, 0.05
-        self.guard_time, self.schedule_on_robot = 0.3, True
-        self.tilt_guard = np.radians(5.0)  # the regulator hands over at max_tilt - tilt_guard
-        # look-ahead of the pursued point (m, s, rad of the reference's turn)
-        self.lookahead, self.lookahead_time, self.max_lookahead_turn = 0.2, 1.0, 1.2
-        self.max_lookahead, self.max_speed_error = 2.0, 0.2
-        self.tilt_margin, self.max_tilt_step = np.radians(10.0), 0.1
-        self.tilt_time, self.max_tilt_rate = 0.3, 0.5
-        # pursuit speed: the reference's plus the along-track error over catch_time, at most
-        # max_speed and the speed at which the turn's lateral acceleration is max_lateral_accel
+        self.tilt_guard = min(np.radians(5.0), 0.125 * self.max_tilt)
+        self.guard_time = 0.3
+        # the rolling direction flips once the reference runs this far (sine) against it
         self.flip_sine = np.sin(np.radians(15.0))
+        # the pursued point: look-ahead (m, s), at most max_lookahead m and max_lookahead_turn
+        # rad of the reference's turn away
+        self.lookahead, self.lookahead_time = 0.2, 1.0
+        self.max_lookahead, self.max_lookahead_turn = 2.0, 1.2
+        # pursuit tilt: at most max_tilt - tilt_margin, approached at a rate (rad/s) of the
+        # tilt error over tilt_time, at most max_tilt_rate; tilt error clipped to max_tilt_step
+        self.tilt_margin = min(np.radians(10.0), 0.25 * self.max_tilt)
+        self.tilt_time, self.max_tilt_rate, self.max_tilt_step = 0.3, 0.5, 0.1
+        # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
         self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
+        self.max_speed_error = 0.2
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -169,8 +194,8 @@ class PathFollower3D(BasePolicy):
             ],
             axis=1,
         )
-        # scheduled on the robot's own speed: the tilt turns it at that speed, not the path's
-        rolling = np.minimum(np.abs(o[:, 7]), speed) if self.schedule_on_robot else speed
+        # scheduled on the robot's own speed (the tilt turns it at that speed), at most the path's
+        rolling = np.minimum(np.abs(o[:, 7]), speed)
         gain = np.stack(
             [np.interp(rolling, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
         )

@@ -34,11 +34,11 @@ def test_heading_turns_at_v_tan_tilt_over_r():
     np.testing.assert_allclose(rate[late], predicted[late], rtol=0.05)
 
 
-def _episodes(task, control_dt, seeds, **kw):
+def _episodes(task, control_dt, seeds, policy=None, **kw):
     venv = gym.make_vec(
         "SphereRoll3D-v1", num_envs=len(seeds), task=task, control_dt=control_dt, **kw
     )
-    policy = PathFollower3D(control_dt)
+    policy = PathFollower3D(control_dt) if policy is None else policy
     obs, info = venv.reset(seed=list(seeds))
     n = len(seeds)
     state, start = None, np.ones(n, dtype=bool)
@@ -55,6 +55,7 @@ def _episodes(task, control_dt, seeds, **kw):
             break
     return {
         "final": err[-1],
+        "max_error": np.max(err, axis=0),
         "rms": np.sqrt(np.mean(np.square(err), axis=0)),
         "tilt": np.max(tilt, axis=0),
         "slip": np.max(slip, axis=0),
@@ -76,6 +77,32 @@ def test_random_steps_in_every_direction(control_dt):
     assert np.all(np.degrees(out["estimate_error"]) < 8.0)  # integrated at the control period
 
 
+@pytest.mark.parametrize("control_dt", [0.1, 0.15])
+@pytest.mark.parametrize(
+    "task, seeds",
+    [("line", [1, 4, 8]), ("circle", [0, 4, 9])],
+    ids=["lines along the axle", "fast circles"],
+)
+def test_tilt_stays_near_max_tilt_and_the_robot_stays_near_the_path(task, control_dt, seeds):
+    """Random lines that start moving along the axle, and fast circles: MuJoCo's axle tilt
+    stays within 5 deg of max_tilt, the shell does not slip, and the robot never falls
+    more than 1 m behind (no runaway); it ends within 5 cm."""
+    out = _episodes(task, control_dt, seeds)
+    assert np.all(np.degrees(out["tilt"]) < 40.0 + 5.0), np.degrees(out["tilt"])
+    assert np.all(out["slip"] < 1e-3), out["slip"]
+    assert np.all(out["max_error"] < 1.0), out["max_error"]
+    assert np.all(out["final"] < 0.05), out["final"]
+    assert not out["terminated"].any() and np.all(out["warnings"] == 0)
+
+
+def test_a_smaller_max_tilt_is_kept_too():
+    """max_tilt=25 deg on a fast line along the axle: the axle stays within 5 deg of it."""
+    policy = PathFollower3D(0.1, max_tilt=np.radians(25.0))
+    out = _episodes(Line((0.25, 0.0)), 0.1, [0], policy=policy)
+    assert np.degrees(out["tilt"][0]) < 25.0 + 5.0
+    assert out["slip"][0] < 1e-3 and out["max_error"][0] < 1.0
+
+
 def test_paper_circle_within_2_cm():
     out = _episodes(PAPER_CIRCLE, 0.1, [0])
     assert out["rms"][0] < 0.02
@@ -88,13 +115,13 @@ def test_state_protocol_and_bad_input():
     obs[:, [9, 11]] = 1.0  # pendulums hanging
     obs[:, 6] = 0.1  # rolling sideways: the tilt estimate moves
     action, state = policy.predict(obs)
-    assert action.shape == (3, 2) and state.shape == (3, 3)
+    assert action.shape == (3, 2) and state.shape == (3, 5)
     _, later = policy.predict(obs, state, np.array([False, True, False]))
     assert later[1, 0] == pytest.approx(state[1, 0])  # restarted: one step from zero again
     assert later[0, 0] == pytest.approx(3 * state[0, 0])  # trapezoid, at rest before the start
     single, single_state = policy.predict(obs[0])
-    assert single.shape == (2,) and single_state.shape == (1, 3)
+    assert single.shape == (2,) and single_state.shape == (1, 5)
     with pytest.raises(ValueError, match="state must have shape"):
-        policy.predict(obs, np.zeros((2, 3)))
+        policy.predict(obs, np.zeros((2, 5)))
     with pytest.raises(ValueError, match="max_tilt"):
         PathFollower3D(0.1, max_tilt=2.0)

@@ -125,9 +125,10 @@ class PathFollower3D(BasePolicy):
         self.guard_time = 0.3
         # the rolling direction flips once the reference runs this far (sine) against it
         self.flip_sine = np.sin(np.radians(15.0))
-        # the pursued point: look-ahead (m, s), at most max_lookahead m and max_lookahead_turn
-        # rad of the reference's turn away
-        self.lookahead, self.lookahead_time = 0.2, 1.0
+        # the pursued point: look-ahead (m, s; at least 10 control periods, a gentler pursuit at
+        # long periods), at most max_lookahead m and max_lookahead_turn rad of the reference's
+        # turn away
+        self.lookahead, self.lookahead_time = 0.2, max(1.0, 10.0 * self.control_dt)
         self.max_lookahead, self.max_lookahead_turn = 2.0, 1.2
         # pursuit tilt: at most max_tilt - tilt_margin, approached at a rate (rad/s) of the
         # tilt error over tilt_time, at most max_tilt_rate; tilt error clipped to max_tilt_step
@@ -136,6 +137,7 @@ class PathFollower3D(BasePolicy):
         # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
         self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
         self.max_speed_error = 0.2
+        self.pendulum_soft, self.pendulum_hard = np.radians(45.0), np.radians(70.0)
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -162,6 +164,17 @@ class PathFollower3D(BasePolicy):
             tau[pursue, 1] = self.tilt_lqr.torque(modified[pursue])[:, 1]
         if on_path.any():
             tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
+        # pendulum guard on a moving reference: a torque that swings a pendulum further past
+        # pendulum_soft (rad from vertical) fades out, to nothing at pendulum_hard
+        moving = new_state[:, 4] != 0.0
+        angle = np.arctan2(obs64[:, [8, 10]], obs64[:, [9, 11]])
+        fade = np.clip(
+            (self.pendulum_hard - np.abs(angle)) / (self.pendulum_hard - self.pendulum_soft),
+            0.0,
+            1.0,
+        )
+        further = (tau * angle > 0.0) & moving[:, None]
+        tau = np.where(further, tau * fade, tau)
         return tau, new_state
 
     def _path_lean(self, o: np.ndarray, tilt: np.ndarray) -> np.ndarray:

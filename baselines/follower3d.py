@@ -40,7 +40,9 @@ Three laws, chosen per robot and step:
   tight turns and waits when it is ahead of the reference;
 - on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
   so that a reference that runs away from rest is caught up with at a bounded acceleration
-  (the pendulum, which the acceleration leans, stays well below horizontal);
+  (the pendulum, which the acceleration leans, stays well below horizontal), and a torque
+  that swings a pendulum further past ``pendulum_soft`` (drive axis, lean axis; rad from
+  vertical) fades out, to nothing at ``pendulum_hard``;
 - a moving reference within ``align_error`` m and ``align`` rad of the rolling direction:
   the heading-frame LQR unchanged, which tracks the paper's circle as on the decoupled model.
 """
@@ -137,7 +139,8 @@ class PathFollower3D(BasePolicy):
         # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
         self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
         self.max_speed_error = 0.2
-        self.pendulum_soft, self.pendulum_hard = np.radians(45.0), np.radians(70.0)
+        self.pendulum_soft = np.radians([45.0, 30.0])
+        self.pendulum_hard = np.radians([70.0, 63.0])
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -165,14 +168,12 @@ class PathFollower3D(BasePolicy):
         if on_path.any():
             tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
         # pendulum guard on a moving reference: a torque that swings a pendulum further past
-        # pendulum_soft (rad from vertical) fades out, to nothing at pendulum_hard
+        # pendulum_soft (rad from vertical; drive axis, lean axis) fades out, to nothing at
+        # pendulum_hard
         moving = new_state[:, 4] != 0.0
         angle = np.arctan2(obs64[:, [8, 10]], obs64[:, [9, 11]])
-        fade = np.clip(
-            (self.pendulum_hard - np.abs(angle)) / (self.pendulum_hard - self.pendulum_soft),
-            0.0,
-            1.0,
-        )
+        soft, hard = self.pendulum_soft, self.pendulum_hard
+        fade = np.clip((hard - np.abs(angle)) / (hard - soft), 0.0, 1.0)
         further = (tau * angle > 0.0) & moving[:, None]
         tau = np.where(further, tau * fade, tau)
         return tau, new_state

@@ -24,7 +24,25 @@ Three laws, chosen per robot and step:
   rolling at speed ``V`` -- the decoupled lean axis (tilt = its rolling angle ``q1``, the
   pendulum, their rates) plus the heading error ``theta`` and the lateral error ``d`` to the
   reference's tangent line, ``d theta / dt = -V q1 / R``, ``d d / dt = -V theta + R dq1 / dt``
-  -- discretized at the control period, its gain interpolated in ``V`` over a grid;
+  -- discretized at the control period, its gain interpolated over a grid in ``V``, the
+  smaller of the robot's and the reference's speed;
+- a moving reference that runs more than ``enter_heading`` off the rolling direction, or
+  lies more than ``enter_lateral`` m off its tangent line, or with the tilt (predicted
+  ``guard_time`` s ahead) past ``max_tilt - tilt_guard``: pursuit of the point
+  ``max(lookahead, V lookahead_time)`` m ahead of the robot's foot on the path (on the circle
+  the reference's velocity and acceleration define), until the heading error, the lateral
+  error and the tilt are back below ``leave_heading``, ``leave_lateral`` and
+  ``max_tilt - 2 tilt_guard``. Its tilt is pure pursuit's, bounded by
+  ``max_tilt - tilt_margin``, reached at no more than ``max_tilt_rate`` by a stiffer lean
+  LQR (``tilt_lqr``) with the turn's sideways acceleration fed forward. Its speed is the
+  reference's plus the along-track error over ``catch_time``, at most ``max_speed`` and the
+  speed whose lateral acceleration on the turn is ``max_lateral_accel``: the robot slows in
+  tight turns and waits when it is ahead of the reference;
+- on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
+  so that a reference that runs away from rest is caught up with at a bounded acceleration
+  (the pendulum, which the acceleration leans, stays well below horizontal), and a torque
+  that swings a pendulum further past ``pendulum_soft`` (drive axis, lean axis; rad from
+  vertical) fades out, to nothing at ``pendulum_hard``;
 - a moving reference within ``align_error`` m and ``align`` rad of the rolling direction:
   the heading-frame LQR unchanged, which tracks the paper's circle as on the decoupled model.
 """
@@ -63,11 +81,15 @@ class PathFollower3D(BasePolicy):
     -----
     ``predict(observation, state=None, episode_start=None)`` returns ``(action, state)``;
     pass ``state`` back at the next step, with ``episode_start`` True where an episode has
-    just begun (SB3's ``evaluate_policy`` does both). ``state`` has shape ``(n, 3)``: the tilt
-    estimate (rad), the last sideways velocity (m/s) and the "rolling away" flag.
+    just begun (SB3's ``evaluate_policy`` does both). ``state`` has shape ``(n, 5)``: the tilt
+    estimate (rad), the last sideways velocity (m/s), the "rolling away" flag, the pursuit
+    flag and the rolling direction (+1 forward, -1 backward, 0 not yet chosen).
+
+    The constants of the laws (see the module docstring) are attributes set in the
+    constructor; a changed ``control_dt``, ``params`` or ``path_weights`` needs a new instance.
     """
 
-    state_size = 3
+    state_size = 5
 
     def __init__(
         self,
@@ -79,6 +101,7 @@ class PathFollower3D(BasePolicy):
     ):
         self.control_dt = check_real(control_dt, "control_dt")
         self.lqr = LQR(self.control_dt, params)
+        self.tilt_lqr = LQR(self.control_dt, params, state_weights=(30.0, 0.0, 1.0, 0.1))
         self.axis_model = self.lqr.axis_model
         self.params = self.lqr.params
         self.radius = self.params.radius
@@ -95,6 +118,29 @@ class PathFollower3D(BasePolicy):
         # the lateral error and heading error the path regulator acts on are clipped to these
         self.max_lateral, self.max_heading = 0.3, 0.6
         self.angle_per_accel, self.torque_per_accel = self.axis_model.steady_acceleration()
+        # pursuit of a point ahead on the path (bounded tilt): entered past these heading and
+        # lateral errors, or with the tilt guard_time s ahead past max_tilt - tilt_guard; left
+        # for the path regulator below the next ones and max_tilt - 2 tilt_guard
+        self.enter_heading, self.leave_heading = np.radians(45.0), np.radians(15.0)
+        self.enter_lateral, self.leave_lateral = 0.25, 0.05
+        self.tilt_guard = min(np.radians(5.0), 0.125 * self.max_tilt)
+        self.guard_time = 0.3
+        # the rolling direction flips once the reference runs this far (sine) against it
+        self.flip_sine = np.sin(np.radians(15.0))
+        # the pursued point: look-ahead (m, s; at least 10 control periods, a gentler pursuit at
+        # long periods), at most max_lookahead m and max_lookahead_turn rad of the reference's
+        # turn away
+        self.lookahead, self.lookahead_time = 0.2, max(1.0, 10.0 * self.control_dt)
+        self.max_lookahead, self.max_lookahead_turn = 2.0, 1.2
+        # pursuit tilt: at most max_tilt - tilt_margin, approached at a rate (rad/s) of the
+        # tilt error over tilt_time, at most max_tilt_rate; tilt error clipped to max_tilt_step
+        self.tilt_margin = min(np.radians(10.0), 0.25 * self.max_tilt)
+        self.tilt_time, self.max_tilt_rate, self.max_tilt_step = 0.3, 0.5, 0.1
+        # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
+        self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
+        self.max_speed_error = 0.2
+        self.pendulum_soft = np.radians([45.0, 30.0])
+        self.pendulum_hard = np.radians([70.0, 63.0])
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -116,8 +162,20 @@ class PathFollower3D(BasePolicy):
         obs64 = obs.astype(np.float64)
         modified, new_state, on_path = self._virtual_observation(obs64, state)
         tau = self.lqr.torque(modified)
+        pursue = new_state[:, 3] > 0.5
+        if pursue.any():  # the lean axis holds the pursuit's tilt with its own, stiffer LQR
+            tau[pursue, 1] = self.tilt_lqr.torque(modified[pursue])[:, 1]
         if on_path.any():
             tau[on_path, 1] = self._path_lean(obs64[on_path], new_state[on_path, 0])
+        # pendulum guard on a moving reference: a torque that swings a pendulum further past
+        # pendulum_soft (rad from vertical; drive axis, lean axis) fades out, to nothing at
+        # pendulum_hard
+        moving = new_state[:, 4] != 0.0
+        angle = np.arctan2(obs64[:, [8, 10]], obs64[:, [9, 11]])
+        soft, hard = self.pendulum_soft, self.pendulum_hard
+        fade = np.clip((hard - np.abs(angle)) / (hard - soft), 0.0, 1.0)
+        further = (tau * angle > 0.0) & moving[:, None]
+        tau = np.where(further, tau * fade, tau)
         return tau, new_state
 
     def _path_lean(self, o: np.ndarray, tilt: np.ndarray) -> np.ndarray:
@@ -150,8 +208,10 @@ class PathFollower3D(BasePolicy):
             ],
             axis=1,
         )
+        # scheduled on the robot's own speed (the tilt turns it at that speed), at most the path's
+        rolling = np.minimum(np.abs(o[:, 7]), speed)
         gain = np.stack(
-            [np.interp(speed, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
+            [np.interp(rolling, self.speeds, self.path_gains[:, j]) for j in range(6)], axis=1
         )
         return m * (tau_d - np.sum(gain * x, axis=1))
 
@@ -184,31 +244,103 @@ class PathFollower3D(BasePolicy):
 
         # moving reference: the drive axis tracks its speed and along-track error
         along = ex * ux + ey * uy
-        direction = np.where(uy >= 0.0, 1.0, -1.0)
-        forward = np.where(
-            moving,
-            direction * np.clip(along, -self.path_error_cap, self.path_error_cap),
-            forward,
+        # roll the way the reference runs; keep the last way until it runs clearly against it
+        last = state[:, 4]
+        direction = np.where(
+            (last != 0.0) & (last * uy > -self.flip_sine * speed_ref),
+            np.sign(last),
+            np.where(uy >= 0.0, 1.0, -1.0),
         )
-        vel_err = np.where(moving, direction * speed_ref - vy, vel_err)
-        accel = np.where(moving, direction * (o[:, 4] * ux + o[:, 5] * uy), accel)
+        heading_error = np.arctan2(np.abs(ux), direction * uy)
+        lateral_error = np.abs(ex * uy - ey * ux)
+        guard = self.max_tilt - self.tilt_guard
+        was_pursuing = state[:, 3] > 0.5
+        enter = (
+            (heading_error > self.enter_heading)
+            | (lateral_error > self.enter_lateral)
+            | (np.abs(tilt - self.guard_time * vx / self.radius) > guard)
+        )
+        leave = (
+            (heading_error < self.leave_heading)
+            & (lateral_error < self.leave_lateral)
+            & (np.abs(tilt) < guard - self.tilt_guard)
+        )
+        pursue = moving & (enter | (was_pursuing & ~leave))
+        pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
+        path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
+        forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
+        # the speed error is capped too: a reference that runs away from rest is caught up with
+        # at a bounded acceleration, the pendulum well below horizontal
+        speed_err = np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy
+        speed_err = np.clip(speed_err, -self.max_speed_error, self.max_speed_error)
+        vel_err = np.where(moving, speed_err, vel_err)
+        path_accel = direction * (o[:, 4] * ux + o[:, 5] * uy)
+        accel = np.where(moving, path_accel, accel)
+        target_tilt = np.where(
+            pursue, pursuit_tilt, np.clip(-np.arctan(kappa * radius), -self.max_tilt, self.max_tilt)
+        )
 
-        target_tilt = np.clip(-np.arctan(kappa * radius), -self.max_tilt, self.max_tilt)
         aligned = moving & (np.abs(vrx) <= np.abs(vry) * np.tan(self.align))
         near = np.where(
             moving, aligned & (np.sqrt(dist2) < self.align_error), np.sqrt(dist2) < self.capture
         )
         out = o.copy()
-        keep = near  # the LQR on the observation as it is, else the laws above
+        keep = near & ~pursue  # the LQR on the observation as it is, else the laws above
         out[:, 1] = np.where(keep, ey, forward)
         out[:, 3] = np.where(keep, o[:, 3], vel_err)
         out[:, 5] = np.where(keep, o[:, 5], accel)
         # lean axis: hold the target tilt (a lateral "position" R * tilt), no sideways drift
-        out[:, 0] = np.where(keep, ex, radius * (tilt - target_tilt))
-        out[:, 2] = np.where(keep, o[:, 2], -vx)
-        out[:, 4] = np.where(keep, o[:, 4], 0.0)
-        on_path = moving & ~keep
-        return out, np.stack([tilt, vx, away.astype(np.float64)], axis=1), on_path
+        # in pursuit the lean axis tracks a tilt rate toward the target tilt, bounded
+        tilt_rate = np.clip(
+            (target_tilt - tilt) / self.tilt_time, -self.max_tilt_rate, self.max_tilt_rate
+        )
+        tilt_step = np.clip(tilt - target_tilt, -self.max_tilt_step, self.max_tilt_step)
+        out[:, 0] = np.where(keep, ex, radius * np.where(pursue, tilt_step, tilt - target_tilt))
+        out[:, 2] = np.where(keep, o[:, 2], np.where(pursue, -radius * tilt_rate, 0.0) - vx)
+        # a turn at the target tilt accelerates the centre sideways: fed forward, as on a path
+        turn_accel = np.where(pursue, -vy * vy * np.tan(target_tilt) / radius, 0.0)
+        out[:, 4] = np.where(keep, o[:, 4], turn_accel)
+        on_path = moving & ~keep & ~pursue
+        new_state = np.stack(
+            [tilt, vx, away, pursue, np.where(moving, direction, 0.0)], axis=1
+        ).astype(np.float64)
+        return out, new_state, on_path
+
+    def _pursuit(self, o, tilt, direction, along):
+        """Tilt and speed that pursue a point ahead on the moving reference's path.
+
+        The point lies ``max(lookahead, speed * lookahead_time)`` m ahead of the reference,
+        on the circle its velocity and acceleration define (a line without acceleration).
+        The tilt is pure pursuit's, bounded by ``max_tilt``: the tightest turn toward the point
+        when it lies behind the robot's rolling direction.
+        """
+        radius = self.radius
+        vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
+        ax, ay = o[:, 4], o[:, 5]
+        speed = np.maximum(np.hypot(vrx, vry), _MOVING)
+        omega = (vrx * ay - vry * ax) / speed**2  # the reference's turn rate, counterclockwise
+        # the point lookahead m past the robot's foot on the path, which lies along m behind
+        # the reference
+        ahead = np.maximum(self.lookahead, speed * self.lookahead_time) - along
+        horizon = np.clip(ahead, -self.max_lookahead, self.max_lookahead) / speed
+        limit = self.max_lookahead_turn / np.maximum(np.abs(omega), 1e-9)
+        horizon = np.clip(horizon, -limit, limit)
+        turn = omega * horizon
+        small = np.abs(turn) < 1e-6
+        safe = np.where(small, 1.0, omega)
+        s = np.where(small, horizon, np.sin(turn) / safe)
+        c = np.where(small, 0.5 * omega * horizon**2, (1.0 - np.cos(turn)) / safe)
+        px = o[:, 0] + s * vrx - c * vry
+        py = o[:, 1] + s * vry + c * vrx
+        kappa = 2.0 * px / np.maximum(px * px + py * py, 0.05**2)
+        tightest = np.tan(self.max_tilt - self.tilt_margin) / radius
+        kappa = np.where(direction * py < 0.0, np.where(px >= 0.0, 1.0, -1.0) * tightest, kappa)
+        bound = self.max_tilt - self.tilt_margin
+        target = np.clip(-np.arctan(kappa * radius), -bound, bound)
+        wanted = np.clip(speed + along / self.catch_time, 0.0, self.max_speed)
+        curvature = np.tan(np.maximum(np.abs(target), np.abs(tilt))) / radius
+        turn_speed = np.sqrt(self.max_lateral_accel / np.maximum(curvature, 1e-9))
+        return target, np.minimum(wanted, turn_speed)
 
     def __repr__(self) -> str:
         return (

@@ -67,7 +67,14 @@ def write_outputs(
         },
     )
     (out / "paper_circle_table.md").write_text(markdown_table(summary, cfg.policies) + "\n")
-    (out / "headline.md").write_text(headline_markdown(summary) + "\n")
+    headline = headline_markdown(summary)
+    if verdict_rows:
+        conditions = ("nominal", *cfg.conditions)
+        if verdict_summary is None:
+            verdict_summary = verdict.summarize(list(verdict_rows))
+        headline += "\n\nOn the test tasks (IQM of the RMS error, 95 % intervals):\n\n"
+        headline += verdict.sentences(verdict_summary, conditions)
+    (out / "headline.md").write_text(headline + "\n")
     if limits is None:
         limits = optimal_rows(cfg, summary)
     if limits:

@@ -316,3 +316,49 @@ def markdown(summary: list[dict], episodes: int, conditions) -> str:
         if better:
             lines += ["", markdown_grid(["P(better)", *conditions], better)]
     return "\n".join(lines) + "\n"
+
+
+def sentences(summary: list[dict], conditions) -> str:
+    """The verdict in plain sentences, per cell: the strongest classical family against the
+    best learned one (lowest nominal IQM), and the probability of improvement per condition."""
+    by_cell: dict[tuple, dict] = defaultdict(dict)
+    for s in summary:
+        by_cell[(s["env"], s["control_dt"])][(s["family"], s["condition"])] = s
+    lines, wins, total = [], [], 0
+    for (env_id, dt), cell in by_cell.items():
+        nominal = {f: s for (f, c), s in cell.items() if c == "nominal"}
+        learned = [s for s in nominal.values() if s["kind"] == "learned" and "rival" in s]
+        if not learned:
+            continue
+        best = min(learned, key=lambda s: s["iqm"])
+        rival = nominal[best["rival"]]
+        probs = {c: cell[(best["family"], c)] for c in conditions if (best["family"], c) in cell}
+        total += len(probs)
+        won = [
+            c
+            for c, s in probs.items()
+            if s["iqm"] <= cell[(s["rival"], c)]["iqm"] and s["p_improvement"] > 0.5
+        ]
+        wins += [f"{env_id} {dt:g} s {c}" for c in won]
+        others = [s["p_improvement"] for c, s in probs.items() if c != "nominal"]
+        lines.append(
+            f"- **{env_id}, {dt:g} s**: the strongest classical family, {rival['family']}, has "
+            f"an IQM of {fmt_mm(rival['iqm'])} mm [{fmt_mm(rival['iqm_low'])}, "
+            f"{fmt_mm(rival['iqm_high'])}]; the best learned one, {best['family']}, "
+            f"{fmt_mm(best['iqm'])} mm [{fmt_mm(best['iqm_low'])}, {fmt_mm(best['iqm_high'])}]. "
+            f"In a random pair of runs, {best['family']} has the lower error with probability "
+            f"{best['p_improvement']:.2f} [{best['p_low']:.2f}, {best['p_high']:.2f}] on the "
+            f"nominal plant"
+            + (
+                f", {min(others):.2f}-{max(others):.2f} under the robustness conditions"
+                if others
+                else ""
+            )
+            + "."
+        )
+    verdict = (
+        f"The best learned family is at or below the strongest classical one with a probability "
+        f"of improvement above 0.5 in {len(wins)} of {total} (cell, condition) pairs"
+        + (f": {', '.join(wins)}." if wins else ".")
+    )
+    return "\n".join(lines + ["", verdict])

@@ -152,24 +152,30 @@ def _score_matrix(rows: list[dict]) -> np.ndarray:
     return np.array([by_task[t] for t in TEST_TASKS if t in by_task]).T
 
 
-def _rng(key: str):
-    """A bootstrap generator of its own per estimate (rliable takes a RandomState), so the
-    intervals do not depend on how the estimates are spread over workers."""
-    return np.random.RandomState(zlib.crc32(key.encode()))
+def _rng(key: str) -> int:
+    """The bootstrap seed of one estimate, so that the intervals are the same on every run
+    and do not depend on how the estimates are spread over workers."""
+    return zlib.crc32(key.encode())
 
 
-def _interval_estimates(score_dict, func, reps: int, rng):
-    """rliable's stratified bootstrap (its RandomState argument is deprecated by arch, which
-    rliable passes it to; the numbers do not change)."""
+def _interval_estimates(score_dict, func, reps: int, seed: int):
+    """rliable's stratified bootstrap, seeded. rliable draws its resamples from NumPy's global
+    generator (``np.random.choice``) whatever ``random_state`` says, so the global state is set
+    to ``seed`` for the call and restored after it."""
     import warnings
 
     from rliable import library as rly
 
-    with warnings.catch_warnings():
-        warnings.filterwarnings(
-            "ignore", message="random_state is deprecated", category=FutureWarning
-        )
-        return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=rng)
+    saved = np.random.get_state()  # noqa: NPY002  (rliable reads the legacy global state)
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings(
+                "ignore", message="random_state is deprecated", category=FutureWarning
+            )
+            return rly.get_interval_estimates(score_dict, func, reps=reps)
+    finally:
+        np.random.set_state(saved)  # noqa: NPY002
 
 
 def _iqm(scores: np.ndarray) -> np.ndarray:

@@ -43,6 +43,9 @@ def test_iqm_and_probability_of_improvement_match_direct_computations():
         assert s["iqm"] == pytest.approx(stats.trim_mean(values.ravel(), 0.25), rel=1e-9)
         assert s["iqm_low"] <= s["iqm"] <= s["iqm_high"]
         assert s["runs"] == values.size
+        # the intervals are the same on every run
+        again = verdict.iqm_interval("key", -values.reshape(-1, 4), 200)
+        assert again == verdict.iqm_interval("key", -values.reshape(-1, 4), 200)
     # P(a PPO run has a lower error than an LQR-tuned run), averaged over the tasks
     direct = np.mean(
         [

@@ -14,34 +14,7 @@ seeds, the paper circle, the robustness conditions) is ever run here.
 This package imports only ``sphere_env``, ``baselines``, ``gymnasium``, ``numpy`` and ``optuna``.
 """
 
-from .classical import (
-    CONTROLLER_MODEL,
-    FAIL_ERROR,
-    FAIL_PENALTY,
-    FAMILIES,
-    PLANTS,
-    RANDOMIZE,
-    TASKS,
-    TRAIN_SEEDS,
-    make_controller,
-    penalized_rms,
-    training_episodes,
-    training_score,
-    tune_family,
-)
+from . import classical
+from .classical import *  # noqa: F403  (the package's interface is the module's)
 
-__all__ = [
-    "CONTROLLER_MODEL",
-    "FAIL_ERROR",
-    "FAIL_PENALTY",
-    "FAMILIES",
-    "PLANTS",
-    "RANDOMIZE",
-    "TASKS",
-    "TRAIN_SEEDS",
-    "make_controller",
-    "penalized_rms",
-    "training_episodes",
-    "training_score",
-    "tune_family",
-]
+__all__ = classical.__all__

@@ -20,6 +20,7 @@ from sphere_env.protocol import (
     penalized_rms,
     training_episodes,
 )
+from sphere_env.registration import MODEL_OF_ID
 
 __all__ = [
     "CONTROLLER_MODEL",
@@ -37,8 +38,8 @@ __all__ = [
     "tune_family",
 ]
 
-#: The decoupled model a model-based controller uses on each env.
-CONTROLLER_MODEL = {"SphereRoll-v0": "paper", "SphereRoll-v1": "rolling"}
+#: The decoupled model a model-based controller uses on each tuned env (the ids' own models).
+CONTROLLER_MODEL = MODEL_OF_ID
 #: Controller families: ``ct`` (ComputedTorquePD), ``lqr`` (LQR), ``mpc`` (MPC).
 FAMILIES = ("ct", "lqr", "mpc")
 

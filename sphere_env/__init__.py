@@ -2,7 +2,8 @@
 
 ``import sphere_env`` registers ``SphereRoll-v0`` (the paper's printed model),
 ``SphereRoll-v1`` (the corrected rolling model) and, with MuJoCo installed, the full 3D robot:
-``SphereRoll3D-v0`` (ground-frame observation) and ``SphereRoll3D-v1`` (heading frame).
+``SphereRoll3D-v0`` (ground-frame observation), ``SphereRoll3D-v1`` (heading frame) and
+``SphereRoll3D-v2`` (v1 with the axle tilt observed).
 """
 
 import importlib.util
@@ -28,10 +29,11 @@ __all__ = [
 __version__ = "0.1.0"
 
 
-# The v0 ids are not deprecated: SphereRoll-v0 is the paper's printed model and SphereRoll3D-v0
-# the ground-frame 3D robot, kept on purpose next to their v1. Silence only Gymnasium's
+# The older ids are not deprecated: SphereRoll-v0 is the paper's printed model, SphereRoll3D-v0
+# the ground-frame 3D robot and SphereRoll3D-v1 the heading-frame one without the tilt in its
+# observation, kept on purpose next to their successors. Silence only Gymnasium's
 # "out of date" notice for them.
-warnings.filterwarnings("ignore", message=r".*SphereRoll(3D)?-v0 is out of date.*")
+warnings.filterwarnings("ignore", message=r".*SphereRoll(-v0|3D-v0|3D-v1) is out of date.*")
 
 for _version in ("v0", "v1"):
     if f"SphereRoll-{_version}" not in registry:
@@ -54,4 +56,11 @@ if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v1" not in r
         entry_point="sphere_env.robot3d:SphereRoll3DEnv",
         vector_entry_point="sphere_env.robot3d:SphereRoll3DVectorEnv",
         kwargs={"frame": "heading"},
+    )
+if importlib.util.find_spec("mujoco") is not None and "SphereRoll3D-v2" not in registry:
+    register(
+        id="SphereRoll3D-v2",
+        entry_point="sphere_env.robot3d:SphereRoll3DEnv",
+        vector_entry_point="sphere_env.robot3d:SphereRoll3DVectorEnv",
+        kwargs={"frame": "heading", "observe_tilt": True},
     )

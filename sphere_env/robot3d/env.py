@@ -57,6 +57,8 @@ def _log_mujoco_warning(message: str) -> None:
 
 mujoco.set_mju_user_warning(_log_mujoco_warning)
 
+# Bound of the axle-tilt entry of SphereRoll3D-v2's observation (rad).
+TILT_HIGH = np.float32(np.pi / 2)
 # Reset is refused for a penetration settling that takes longer than this (s).
 _SETTLE_TIME = 0.5
 
@@ -110,6 +112,10 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
     ``|beta - phi| < pi/2``; so the observation equals v1's in straight-line motion.
     With ``observation_noise > 0`` Gaussian noise is added before clipping, as in v1.
 
+    v2 (``observe_tilt=True``) appends entry 14, the axle's tilt ``info["axle_tilt"]``
+    (rad, bound ``pi/2``), which the heading-frame errors do not show: rolling forward on a
+    tilted axle turns the robot, so a memoryless policy needs it to steer.
+
     ## Rewards
 
     As in SphereRoll-v1: ``r = -control_dt * (error_weight * |p_ref - p| + effort_weight *
@@ -152,8 +158,8 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
     episode_time=None, params=None, render_mode=None)``, and v1's ``error_weight``,
     ``effort_weight``, ``disturbance_torque``, ``observation_noise``; plus ``width``,
     ``height`` (pixels of ``rgb_array`` frames) and ``frame`` (``"ground"`` for v0, ``"heading"``
-    for v1, set by the id). ``control_dt`` must be a whole multiple of
-    ``physics_dt``: one step is ``mujoco.mj_step(model, data, nstep)`` in C.
+    for v1 and v2, set by the id) and ``observe_tilt`` (True for v2). ``control_dt`` must be a
+    whole multiple of ``physics_dt``: one step is ``mujoco.mj_step(model, data, nstep)`` in C.
     ``render_mode="rgb_array"`` needs an offscreen OpenGL context (``MUJOCO_GL=egl`` or
     ``osmesa``; this module selects EGL on a headless Linux machine if ``MUJOCO_GL`` is unset);
     its frames show the episode's reference path (orange) and the robot's trail (blue).
@@ -165,6 +171,8 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
 
     ## Version History
 
+    - v2 (``frame="heading"``, ``observe_tilt=True``): v1 with the axle tilt as a 15th
+      observation entry; physics, reward and ``info`` as in v1.
     - v1 (``frame="heading"``): the observation in the robot's heading frame. Its x' axis is
       the axle's ground projection (``info["heading"]`` from the ground x axis), y' the rolling
       direction ``(-sin h, cos h)``: errors, reference acceleration and velocity are rotated into
@@ -189,10 +197,14 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
         width: int = 480,
         height: int = 360,
         frame: str = "ground",
+        observe_tilt: bool = False,
         **kwargs: Any,
     ):
         self.model = "rolling"
         self.frame = checks.choice(frame, "frame", ("ground", "heading"))
+        if not isinstance(observe_tilt, (bool, np.bool_)):
+            raise ValueError(f"observe_tilt must be True or False, got {observe_tilt!r}")
+        self.observe_tilt = bool(observe_tilt)
         self.config = EnvConfig.from_kwargs(**kwargs)
         if self.config.randomize:
             raise ValueError("randomize must be None for SphereRoll3D (the MuJoCo model is fixed)")
@@ -205,7 +217,8 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
 
         self._k = model_constants(self.params, "rolling")
         self._weights = np.array(self.weights)
-        self.observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
+        high = np.append(OBS_HIGH, TILT_HIGH) if self.observe_tilt else OBS_HIGH
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
         self.mj_model = build_model(self.params, self.physics_dt)
@@ -336,7 +349,13 @@ class SphereRoll3DEnv(SceneRenderer, ConfiguredEnv, RendererOwner, gym.Env):
         return sum(warning[i].number for i in self._bad_warnings)
 
     def _observation(self) -> np.ndarray:
-        return noisy_observation(self._obs, self.observation_noise, self.np_random)
+        obs = noisy_observation(self._obs, self.observation_noise, self.np_random)
+        if not self.observe_tilt:
+            return obs
+        tilt = self._aux[AUX_TILT]
+        if self.observation_noise > 0.0:
+            tilt += self.observation_noise * self.np_random.standard_normal()
+        return np.append(obs, np.float32(np.clip(tilt, -TILT_HIGH, TILT_HIGH)))
 
     def _info(self) -> dict[str, Any]:
         aux = self._aux

@@ -37,17 +37,19 @@ def test_checkers_pass_without_warning(env_id, task, control_dt):
         env.close()
 
 
-def test_make_v0_does_not_warn():
-    """The package silences Gymnasium's "out of date" notice for the v0 ids, and only that:
-    in a fresh interpreter showing every DeprecationWarning, making v0 prints none, while the
-    same make without the package's filter does (so the check can see the notice)."""
+@pytest.mark.parametrize("env_id", ["SphereRoll-v0", "SphereRoll3D-v0", "SphereRoll3D-v1"])
+def test_make_older_version_does_not_warn(env_id):
+    """The package silences Gymnasium's "out of date" notice for the ids kept next to a newer
+    version, and only that: in a fresh interpreter showing every DeprecationWarning, making
+    the id prints none, while the same make without the package's filter does (so the check
+    can see the notice)."""
     code = (
         "import warnings, gymnasium as gym, sphere_env\n"
         "with warnings.catch_warnings(record=True) as kept:\n"
-        "    gym.make('SphereRoll-v0')\n"
+        f"    gym.make({env_id!r})\n"
         "warnings.filters[:] = [f for f in warnings.filters if 'SphereRoll' not in str(f[1])]\n"
         "with warnings.catch_warnings(record=True) as unfiltered:\n"
-        "    gym.make('SphereRoll-v0')\n"
+        f"    gym.make({env_id!r})\n"
         "print(sum('out of date' in str(w.message) for w in kept),"
         " sum('out of date' in str(w.message) for w in unfiltered))\n"
     )

@@ -516,6 +516,46 @@ def test_heading_frame_rates_are_the_derivatives_of_its_angles():
     np.testing.assert_allclose(diff, rates[1:-1], atol=0.02 * scale)
 
 
+# -- SphereRoll3D-v2: v1 with the axle tilt observed ----------------------------------------------
+def test_v2_is_v1_with_the_axle_tilt_from_mujocos_frame_appended():
+    """Entries 0-13 are v1's on the same actions; entry 14 is the tilt of the shell's axle (its
+    x axis in MuJoCo's body frame) above the horizontal, while the robot turns."""
+    v1 = gym.make("SphereRoll3D-v1", task=HOLD, control_dt=0.01)
+    v2 = gym.make("SphereRoll3D-v2", task=HOLD, control_dt=0.01)
+    assert v2.observation_space.shape == (15,)
+    o1, _ = v1.reset(seed=0)
+    o2, _ = v2.reset(seed=0)
+    shell = v2.unwrapped.mj_model.body("shell").id
+    tilts = []
+    for k in range(300):
+        action = np.array([0.15 * np.sin(0.02 * k), 0.2 * np.sin(0.03 * k)])
+        o1, *_ = v1.step(action)
+        o2, *_ = v2.step(action)
+        np.testing.assert_array_equal(o2[:14], o1)
+        axle = v2.unwrapped.mj_data.xmat[shell].reshape(3, 3)[:, 0]
+        assert o2[14] == pytest.approx(math.asin(axle[2]), abs=1e-6)
+        tilts.append(o2[14])
+    assert np.ptp(tilts) > 0.1  # the axle did tilt
+
+
+def test_v2_tilt_sign_follows_sideways_rolling():
+    """Rolling sideways by s tilts the axle by -s / R (the lean axis of the decoupled model)."""
+    env = gym.make("SphereRoll3D-v2", task=HOLD, control_dt=0.01)
+    obs, info = env.reset(seed=0)
+    start = info["position"][0]
+    for _ in range(60):
+        obs, *_, info = env.step(np.array([0.0, 0.3]))
+    radius = env.unwrapped.params.radius
+    shift = info["position"][0] - start
+    assert abs(shift) > 0.01
+    assert obs[14] == pytest.approx(-shift / radius, rel=0.05)
+
+
+def test_observe_tilt_must_be_a_bool():
+    with pytest.raises(ValueError, match="observe_tilt"):
+        SphereRoll3DEnv(observe_tilt="yes")
+
+
 def test_the_v1_lqr_tracks_the_paper_circle_on_the_3d_robot_in_the_heading_frame():
     from baselines import LQR, rollout
     from sphere_env.trajectories import PAPER_CIRCLE

@@ -7,7 +7,9 @@
   close to the period's);
 - ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
   drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1;
-- ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1, on that env only.
+- ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1, on that env only;
+- ``PPO-3D-tilt``: the agent of SphereRoll3D-v2 (the axle tilt observed; distilled from the
+  3D follower, then fine-tuned with PPO), on that env only.
 
 The agents know only the paper's robot: with other ``params`` they have no version.
 """
@@ -22,6 +24,7 @@ from baselines.catalog import CONTROLLERS, make_controller
 from sphere_env.params import SphereParams, as_params
 
 __all__ = [
+    "AGENT_ENV",
     "CLASSICAL",
     "LEARNED",
     "MPC_MIN_DT",
@@ -34,7 +37,9 @@ __all__ = [
 CLASSICAL = CONTROLLERS
 #: Tuned on a test task (the paper circle): shown, never the classical reference.
 TEST_TUNED = ("LQR-circle",)
-LEARNED = ("PPO", "SAC", "PPO-3D")
+LEARNED = ("PPO", "SAC", "PPO-3D", "PPO-3D-tilt")
+#: The one env each 3D-only agent drives.
+AGENT_ENV = {"PPO-3D": "SphereRoll3D-v1", "PPO-3D-tilt": "SphereRoll3D-v2"}
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.
 MPC_MIN_DT = 0.01
@@ -95,8 +100,8 @@ def make_policy(
         raise ValueError(f"policy must be one of {POLICIES}, got {name!r}")
     if as_params(params) != SphereParams():  # the agents know only the paper's robot
         return None
-    if name == "PPO-3D":  # trained on the 3D robot: only there
-        if env_id != "SphereRoll3D-v1":
+    if name in AGENT_ENV:  # trained on the 3D robot: only on its env
+        if env_id != AGENT_ENV[name]:
             return None
         return find_pretrained("ppo", env_id, control_dt, pretrained_dir)
     agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id

@@ -12,9 +12,16 @@ circle on SphereRoll3D-v1, and checks every episode against the targets:
   stable (no instability warning);
 - the paper circle is tracked to 2 cm RMS.
 
-It writes ``targets.md`` (episodes meeting all targets per task, and the medians), ``runs.csv``
+A path whose best reachable error is above 5 cm gets the target "within 1.2x of that optimum"
+instead: for every random line and circle and every robot, the study solves the car model's
+trajectory optimization (:func:`baselines.car_optimum.car_optimal_tracking`, the whole
+reference known in advance, on a 0.1 s grid, the follower's 40 deg tilt bound) and reports its
+RMS after 3 s next to each policy's.
+
+It writes ``targets.md`` (episodes meeting all targets per task, and the medians),
+``optimum.md`` (per episode: the car-model optimum and the follower's error), ``runs.csv``
 (one row per episode, with the start direction of the reference relative to the rolling
-direction) into ``--out`` (default ``runs/follower3d``).
+direction and the optimum) into ``--out`` (default ``runs/follower3d``).
 """
 
 from __future__ import annotations
@@ -32,12 +39,13 @@ from sphere_env.cli import HelpFormatter
 from ..common import reports
 from ..common.episodes import run_vector, task_argument
 from ..common.parallel import add_arguments, check_jobs, run_map
-from ..common.policies import make_policy
+from ..common.policies import AGENT_ENV, make_policy
 
 ENV_ID = "SphereRoll3D-v1"
 #: Follower3D, the heading-frame LQR, the PPO agent of SphereRoll-v1 as it is, the PPO agent
-#: fine-tuned on SphereRoll3D-v1.
-POLICIES = ("Follower3D", "LQR", "PPO", "PPO-3D")
+#: fine-tuned on SphereRoll3D-v1, the agent of SphereRoll3D-v2 (which observes the axle tilt;
+#: the same robot, run on that env).
+POLICIES = ("Follower3D", "LQR", "PPO", "PPO-3D", "PPO-3D-tilt")
 TASKS = ("step", "line", "circle", "paper_circle")
 #: Robots besides the paper's: (name, SphereParams fields).
 ROBOTS = {
@@ -49,13 +57,17 @@ ROBOTS = {
 }
 MAX_STEP_ERROR, MAX_PATH_RMS, MAX_PAPER_RMS = 0.05, 0.05, 0.02
 MAX_TILT_DEG, MAX_SLIP, SETTLE_TIME = 60.0, 1e-3, 3.0
+#: A path's target is at least this factor times its car-model optimum; the optimum's grid (s).
+OPTIMUM_FACTOR, OPTIMUM_DT = 1.2, 0.1
 
 
-def run_batch(policy, task: str, control_dt: float, seeds, params: dict) -> list[dict]:
+def run_batch(
+    policy, task: str, control_dt: float, seeds, params: dict, env_id: str = ENV_ID
+) -> list[dict]:
     """One episode per seed in the vector env; the per-episode figures the targets need."""
     task_arg = task_argument(task)
     records = run_vector(
-        ENV_ID, control_dt, task, seeds, policy, {"params": params}, ("axle_tilt", "slip_speed")
+        env_id, control_dt, task, seeds, policy, {"params": params}, ("axle_tilt", "slip_speed")
     )
     rows = []
     for seed, rec in zip(seeds, records, strict=True):
@@ -91,13 +103,36 @@ def _start_direction(task, seed: int) -> float:
     return float(np.degrees(np.arctan2(direction[0], direction[1])))
 
 
+def car_optimum(robot: str, task: str, seeds) -> list[float]:
+    """RMS error after 3 s (m) of the car model's best tracking of each seed's path."""
+    from baselines.car_optimum import car_optimal_tracking
+    from sphere_env.trajectories import evaluate
+
+    out = []
+    for seed in seeds:
+        env = gym.make("SphereRoll-v1", task=task)  # draws the path as the 3D env does
+        env.reset(seed=int(seed))
+        times = np.arange(round(env.unwrapped.episode_time / OPTIMUM_DT) + 1) * OPTIMUM_DT
+        reference = np.array([evaluate(env.unwrapped.trajectory, t)[:2] for t in times])
+        result = car_optimal_tracking(
+            reference, OPTIMUM_DT, ROBOTS[robot] or None, settle_time=SETTLE_TIME
+        )
+        out.append(result["rms_after_settle_m"])
+    return out
+
+
+def path_target(row: dict) -> float:
+    """The RMS after 3 s (m) a path must stay under: 5 cm, or 1.2x an optimum above that."""
+    return max(MAX_PATH_RMS, OPTIMUM_FACTOR * row.get("car_optimum_rms_after_3s_m", 0.0))
+
+
 def meets_targets(row: dict, task: str) -> bool:
     if task == "step":
         tracked = row["final_error_m"] < MAX_STEP_ERROR
     elif task == "paper_circle":
         tracked = row["rms_m"] <= MAX_PAPER_RMS
     else:
-        tracked = row["rms_after_3s_m"] < MAX_PATH_RMS
+        tracked = row["rms_after_3s_m"] < path_target(row)
     return bool(
         tracked
         and row["max_tilt_deg"] < MAX_TILT_DEG
@@ -107,15 +142,24 @@ def meets_targets(row: dict, task: str) -> bool:
     )
 
 
-def run_cell(name, dt, robot, task, seeds, pretrained_dir=None) -> list[dict]:
+def run_cell(name, dt, robot, task, seeds, pretrained_dir=None, optimum=None) -> list[dict]:
     """One policy, control period, robot and task: a row per episode (none where the policy
-    has no version for them)."""
+    has no version for them); ``optimum`` maps a path's seed to its car-model optimum."""
     params = ROBOTS[robot]
-    policy = make_policy(name, ENV_ID, dt, params, pretrained_dir=pretrained_dir)
+    env_id = AGENT_ENV.get(name, ENV_ID)
+    policy = make_policy(name, env_id, dt, params, pretrained_dir=pretrained_dir)
     if policy is None:
         return []
-    batch = run_batch(policy, task, dt, [0] if task == "paper_circle" else seeds, params)
-    return [{"policy": name, "control_dt": dt, "robot": robot, "task": task, **r} for r in batch]
+    seeds = [0] if task == "paper_circle" else seeds
+    batch = run_batch(policy, task, dt, seeds, params, env_id)
+    rows = []
+    for r in batch:
+        row = {"policy": name, "control_dt": dt, "robot": robot, "task": task, **r}
+        if optimum is not None:
+            row["car_optimum_rms_after_3s_m"] = optimum[r["seed"]]
+            row["meets_targets"] = meets_targets(row, task)
+        rows.append(row)
+    return rows
 
 
 def run(
@@ -123,14 +167,49 @@ def run(
 ) -> list[dict]:
     """Every cell (:func:`run_cell`), on ``jobs`` processes or a Dask cluster
     (:func:`studies.common.parallel.run_map`)."""
+    paths = [(robot, task, list(seeds)) for robot in robots for task in ("line", "circle")]
+    optima = run_map(car_optimum, paths, jobs, scheduler)
+    optimum = {
+        (robot, task): dict(zip(seeds, values, strict=True))
+        for (robot, task, _), values in zip(paths, optima, strict=True)
+    }
     work = [
-        (name, dt, robot, task, list(seeds), pretrained_dir)
+        (name, dt, robot, task, list(seeds), pretrained_dir, optimum.get((robot, task)))
         for name in policies
         for dt in control_dts
         for robot in robots
         for task in TASKS
     ]
     return [row for rows in run_map(run_cell, work, jobs, scheduler) for row in rows]
+
+
+def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
+    """Per path episode of the paper's robot: the car-model optimum and ``policy``'s error
+    (RMS after 3 s, mm) at each control period."""
+    mine = [r for r in rows if r["policy"] == policy and r["robot"] == "paper's robot"]
+    dts = sorted({r["control_dt"] for r in mine})
+    body = []
+    for task in ("line", "circle"):
+        part = [r for r in mine if r["task"] == task]
+        for seed in sorted({r["seed"] for r in part}):
+            same = {r["control_dt"]: r for r in part if r["seed"] == seed}
+            first = same[dts[0]]
+            cells = [
+                f"{same[dt]['rms_after_3s_m'] * 1e3:.0f}{'' if same[dt]['meets_targets'] else ' *'}"
+                for dt in dts
+            ]
+            body.append(
+                [
+                    task,
+                    str(seed),
+                    f"{first['start_direction_deg']:.0f}",
+                    f"{first['car_optimum_rms_after_3s_m'] * 1e3:.1f}",
+                    f"{path_target(first) * 1e3:.0f}",
+                    *cells,
+                ]
+            )
+    header = ["task", "seed", "start direction (deg)", "car-model optimum (mm)", "target (mm)"]
+    return reports.markdown_grid([*header, *(f"{policy} at {dt:g} s (mm)" for dt in dts)], body)
 
 
 def summary_table(rows: list[dict]) -> str:
@@ -202,9 +281,20 @@ def main(argv=None) -> int:
     (out / "targets.md").write_text(
         "# Policies on SphereRoll3D-v1 against the path-following targets\n\n"
         "Episodes meeting every target (step within 5 cm at the end / path within 5 cm RMS "
-        "after 3 s, axle tilt < 60 deg, slip < 1e-3 m/s, MuJoCo stable), seeds 0-9; paper "
-        "circle RMS (* = a target missed).\n\n" + table + "\n"
+        "after 3 s, or 1.2x its car-model optimum where that is above 5 cm; axle tilt < 60 "
+        "deg, slip < 1e-3 m/s, MuJoCo stable), seeds 0-9; paper circle RMS (* = a target "
+        "missed). PPO-3D-tilt runs on SphereRoll3D-v2, the same robot with the axle tilt "
+        "observed.\n\n" + table + "\n"
     )
+    if any(r["policy"] == "Follower3D" and r["robot"] == "paper's robot" for r in rows):
+        (out / "optimum.md").write_text(
+            "# The car model's best tracking of each random path, and the follower's\n\n"
+            "RMS error after 3 s on SphereRoll3D-v1's random lines and circles (seeds as run), "
+            "the paper's robot. The optimum is the car model's trajectory optimization with "
+            "the whole path known in advance (tilt within 40 deg, accelerations within the "
+            "pendulum's 45 deg steady state); a path's target is 5 cm, or 1.2x an optimum "
+            "above that (* = a target missed).\n\n" + optimum_table(rows) + "\n"
+        )
     print(table)
     return 0
 

@@ -1,0 +1,171 @@
+"""The best path tracking the 3D robot's car model allows: a reference for the 3D follower.
+
+:class:`~baselines.PathFollower3D` steers the 3D robot as a car whose steering angle is the
+axle's tilt. :func:`car_optimal_tracking` solves, for one episode, the trajectory optimization
+of that car with the whole reference known in advance::
+
+    minimize    mean_{t_k >= settle} |p_k - r_k|^2  (+ a small effort term)
+    subject to  x' = -v sin h + u cos h,   y' = v cos h + u sin h
+                h' = v tan(phi) / R,       phi' = -u / R
+                v' = a_drive,              u' = a_lean
+                |(a_drive, a_lean)| <= a_max,   |phi| <= max_tilt
+                at rest at the path's start, heading 0, axle level
+
+with ``v`` the rolling speed along the heading ``(-sin h, cos h)``, ``u`` the sideways rolling
+speed along the axle ``(cos h, sin h)`` (which tilts it: ``phi = -s / R``, the lean motor's
+decoupled axis) and ``a_max`` the acceleration the decoupled model sustains with its pendulum
+at ``max_pendulum`` from the vertical (one pendulum leans for both axes, so the bound is on the
+norm) (its linearized steady state; the motor torque then is
+well inside its bound). The turning law is the one the follower uses, checked against MuJoCo
+in the follower's tests. The pendulum's own dynamics are left out, so the robot accelerates at
+will within ``a_max``: this is an optimistic bound on what any controller reaches on that
+episode, not a plan the robot can replay. It is transcribed by multiple shooting at the
+control period (RK4 with the accelerations held) and solved with CasADi and IPOPT from a guess
+that sits on the reference (rolling forward along it, and where that leaves an error, backward);
+the problem is not convex, so it is the better of two local optima.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .lqr import LQR
+
+__all__ = ["car_optimal_tracking", "sustained_acceleration"]
+
+
+def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)) -> float:
+    """Ground acceleration (m/s^2) the decoupled axis sustains with its pendulum held at
+    ``max_pendulum`` rad (linear steady state), at most the one its torque bound allows."""
+    model = LQR(0.1, params).axis_model
+    radius = model.params.radius
+    angle, torque = model.steady_acceleration()  # per unit rolling acceleration (rad/s^2)
+    rolling = min(max_pendulum / abs(angle), model.params.max_torque / abs(torque))
+    return float(rolling * radius)
+
+
+def _rhs(state, control, radius):
+    import casadi as ca
+
+    x, y, h, v, phi, u = (state[i] for i in range(6))
+    return ca.vertcat(
+        -v * ca.sin(h) + u * ca.cos(h),
+        v * ca.cos(h) + u * ca.sin(h),
+        v * ca.tan(phi) / radius,
+        control[0],
+        -u / radius,
+        control[1],
+    )
+
+
+def car_optimal_tracking(
+    reference: np.ndarray,
+    control_dt: float,
+    params=None,
+    max_tilt: float = math.radians(40.0),
+    settle_time: float = 3.0,
+    max_pendulum: float = math.radians(45.0),
+    effort_weight: float = 1e-4,
+    good_enough: float = 0.005,
+) -> dict:
+    """Best car-model tracking of ``reference`` (positions at ``t_k = k control_dt``).
+
+    Parameters
+    ----------
+    reference : ndarray, shape (N + 1, 2)
+        Reference positions (m) at the control instants; the car starts at rest at
+        ``reference[0]``, heading along the ground y axis with its axle level.
+    control_dt : float
+        Control period (s).
+    params : SphereParams or dict or None
+        The robot (default: the paper's); its radius and sustained acceleration.
+    max_tilt : float
+        Tilt bound (rad), the follower's ``max_tilt``.
+    settle_time : float
+        The error is scored from this time (s) on, as the follower study scores paths.
+    max_pendulum : float
+        Pendulum angle (rad) that bounds the sustained acceleration.
+    effort_weight : float
+        Weight of the mean squared acceleration in the cost (m^2 per (m/s^2)^2).
+    good_enough : float
+        RMS (m) below which the second initial guess is not tried.
+
+    Returns
+    -------
+    dict
+        ``position`` (N + 1, 2), ``state`` (N + 1, 6: ``x, y, h, v, phi, u``),
+        ``acceleration`` (N, 2: drive, lean; held over each period), ``rms_after_settle_m``
+        (RMS error over ``t_k >= settle_time``),
+        ``rms_m`` (over the whole episode), ``max_acceleration`` (m/s^2) and ``solver_status``.
+    """
+    import casadi as ca
+
+    reference = np.asarray(reference, dtype=float)
+    steps = len(reference) - 1
+    radius = LQR(control_dt, params).params.radius
+    a_max = sustained_acceleration(params, max_pendulum)
+    late = np.arange(steps + 1) * control_dt >= settle_time - 1e-9
+
+    opti = ca.Opti()
+    states = opti.variable(6, steps + 1)
+    controls = opti.variable(2, steps)
+    h = control_dt
+    for k in range(steps):
+        xk, uk = states[:, k], controls[:, k]
+        k1 = _rhs(xk, uk, radius)
+        k2 = _rhs(xk + 0.5 * h * k1, uk, radius)
+        k3 = _rhs(xk + 0.5 * h * k2, uk, radius)
+        k4 = _rhs(xk + h * k3, uk, radius)
+        opti.subject_to(states[:, k + 1] == xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+    start = np.array([reference[0, 0], reference[0, 1], 0.0, 0.0, 0.0, 0.0])
+    opti.subject_to(states[:, 0] == start)
+    # one pendulum leans for both axes: the acceleration's norm is bounded, not each axis
+    opti.subject_to(controls[0, :] ** 2 + controls[1, :] ** 2 <= a_max**2)
+    opti.subject_to(opti.bounded(-max_tilt, states[4, :], max_tilt))
+    error = states[:2, :].T - reference
+    cost = ca.sumsqr(error[np.flatnonzero(late), :]) / max(int(late.sum()), 1)
+    cost += effort_weight * ca.sumsqr(controls) / steps
+    opti.minimize(cost)
+
+    opti.solver(
+        "ipopt",
+        {"print_time": False},
+        {"print_level": 0, "max_iter": 3000, "tol": 1e-9, "sb": "yes"},
+    )
+    # guesses on the reference at its speed, rolling forward along its motion, then backward;
+    # the second is tried only where the first leaves an error worth the solve
+    velocity = np.gradient(reference, control_dt, axis=0)
+    speed = np.hypot(velocity[:, 0], velocity[:, 1])
+    heading = np.unwrap(np.arctan2(-velocity[:, 0], velocity[:, 1]))
+    best = None
+    for reverse in (False, True):
+        guess = np.zeros((6, steps + 1))
+        guess[0], guess[1] = reference[:, 0], reference[:, 1]
+        guess[2] = heading + (np.pi if reverse else 0.0)
+        guess[3] = -speed if reverse else speed
+        opti.set_initial(states, guess)
+        opti.set_initial(controls, 0.0)
+        try:
+            solution, status = opti.solve(), "optimal"
+        except RuntimeError:  # keep the last iterate, and say so
+            solution, status = opti.debug, "not converged"
+        trajectory = np.asarray(solution.value(states)).T
+        err = np.linalg.norm(trajectory[:, :2] - reference, axis=1)
+        score = float(np.sqrt(np.mean(err[late] ** 2)))
+        if best is None or score < best[0]:
+            accel = np.asarray(solution.value(controls)).T.reshape(steps, 2)
+            best = (score, trajectory, accel, err, status)
+        if best[0] < good_enough:
+            break
+    score, trajectory, accel, err, status = best
+    return {
+        "position": trajectory[:, :2],
+        "state": trajectory,
+        "acceleration": accel,
+        "rms_after_settle_m": score,
+        "rms_m": float(np.sqrt(np.mean(err**2))),
+        "max_acceleration": a_max,
+        "solver_status": status,
+    }

@@ -1,0 +1,76 @@
+"""The car model's trajectory optimization against independent references."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import lsq_linear
+
+from baselines.car_optimum import car_optimal_tracking, sustained_acceleration
+from baselines.lqr import LQR
+
+pytest.importorskip("casadi")
+
+
+def test_straight_step_between_its_bounds():
+    """A step of 1 m along the rolling direction, which cannot be met at once. Upper bound:
+    the straight path, a double integrator with bounded acceleration, whose optimum scipy's
+    bounded least squares finds exactly (positions are linear in the held accelerations).
+    Lower bound: the speed grows at most at ``a_max``, so ``y(t) <= a_max t^2 / 2``."""
+    dt, steps, settle, effort = 0.1, 40, 1.0, 1e-4
+    reference = np.zeros((steps + 1, 2))
+    reference[1:, 1] = 1.0
+    result = car_optimal_tracking(reference, dt, settle_time=settle, effort_weight=effort)
+
+    a_max = sustained_acceleration()
+    times = np.arange(steps + 1) * dt
+    late = np.flatnonzero(times >= settle - 1e-9)
+    # y_k = sum_j a_j * (dt^2 / 2 + (k - 1 - j) dt^2) for j < k
+    positions = np.zeros((steps + 1, steps))
+    for k in range(1, steps + 1):
+        j = np.arange(k)
+        positions[k, :k] = dt * dt * (0.5 + (k - 1 - j))
+    weight = 1.0 / math.sqrt(len(late))
+    rows = np.vstack([weight * positions[late], math.sqrt(effort / steps) * np.eye(steps)])
+    target = np.concatenate([weight * np.ones(len(late)), np.zeros(steps)])
+    straight = lsq_linear(rows, target, bounds=(-a_max, a_max), tol=1e-12)
+    upper = np.sqrt(np.mean((positions[late] @ straight.x - 1.0) ** 2))
+    lower = np.sqrt(np.mean(np.maximum(0.0, 1.0 - 0.5 * a_max * times[late] ** 2) ** 2))
+
+    assert result["solver_status"] == "optimal"
+    assert lower > 0.05
+    assert lower <= result["rms_after_settle_m"] <= upper * (1 + 1e-4)
+
+
+def test_path_obeys_the_car_model_and_the_bounds():
+    """The optimized states are those a high-accuracy integrator of the car model gives for
+    the optimized accelerations, within the tilt and acceleration bounds."""
+    dt, steps = 0.1, 50
+    times = np.arange(steps + 1) * dt
+    reference = np.stack([0.2 * times, 0.05 * times], axis=1)  # a line nearly across the axle
+    max_tilt = math.radians(40.0)
+    result = car_optimal_tracking(reference, dt, max_tilt=max_tilt, settle_time=2.0)
+    radius = LQR(dt).params.radius
+    accel = result["acceleration"]
+
+    def rhs(t, s):
+        _, _, h, v, phi, u = s
+        a = accel[min(int(t / dt + 1e-9), steps - 1)]
+        return [
+            -v * math.sin(h) + u * math.cos(h),
+            v * math.cos(h) + u * math.sin(h),
+            v * math.tan(phi) / radius,
+            a[0],
+            -u / radius,
+            a[1],
+        ]
+
+    state = np.zeros(6)
+    for k in range(steps):  # one interval at a time: the acceleration jumps at the instants
+        sol = solve_ivp(rhs, (k * dt, (k + 1) * dt), state, rtol=1e-10, atol=1e-12)
+        state = sol.y[:, -1]
+        np.testing.assert_allclose(state, result["state"][k + 1], atol=1e-5)
+    assert np.hypot(accel[:, 0], accel[:, 1]).max() <= sustained_acceleration() * (1 + 1e-6)
+    assert np.abs(result["state"][:, 4]).max() <= max_tilt * (1 + 1e-6)
+    assert result["rms_after_settle_m"] < 0.01  # 2 s are enough to turn onto this line

@@ -137,7 +137,7 @@ class PathFollower3D(BasePolicy):
         self.tilt_margin = min(np.radians(10.0), 0.25 * self.max_tilt)
         self.tilt_time, self.max_tilt_rate, self.max_tilt_step = 0.3, 0.5, 0.1
         # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
-        self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.6, 0.3
+        self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.4, 0.3
         self.max_speed_error = 0.2
         self.pendulum_soft = np.radians([45.0, 30.0])
         self.pendulum_hard = np.radians([70.0, 63.0])

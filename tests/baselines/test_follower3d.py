@@ -77,6 +77,16 @@ def test_random_steps_in_every_direction(control_dt):
     assert np.all(np.degrees(out["estimate_error"]) < 8.0)  # integrated at the control period
 
 
+def test_no_runaway_on_the_larger_shell_at_the_longest_period():
+    """The 0.25 m shell at 0.15 s on the random circle that starts 72 deg off the rolling
+    direction (it once ran away with the axle at 68 deg): the tilt stays within 5 deg of
+    max_tilt and the robot within 1 m of the reference."""
+    params = {"radius": 0.25}
+    out = _episodes("circle", 0.15, [3], policy=PathFollower3D(0.15, params=params), params=params)
+    assert np.degrees(out["tilt"][0]) < 40.0 + 5.0
+    assert out["max_error"][0] < 1.0
+
+
 @pytest.mark.parametrize("control_dt", [0.1, 0.15])
 @pytest.mark.parametrize(
     "task, seeds",

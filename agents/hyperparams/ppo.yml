@@ -35,7 +35,7 @@ SphereRoll-v0: *sphere
 # The 3D robot in MuJoCo, ~1/15 of SphereRoll-v1's steps per second: fewer envs, a shorter run
 # and small, careful updates, made to fine-tune a SphereRoll-v1 agent (--init-from): with
 # lin_1.5e-4 and the v1 exploration noise the fine-tuned agent collapsed after 1 M steps.
-SphereRoll3D-v1:
+SphereRoll3D-v1: &sphere3d
   <<: *sphere
   n_envs: 16
   n_timesteps: 2.0e+6
@@ -49,3 +49,7 @@ SphereRoll3D-v1:
     activation_fn: tanh
     log_std_init: -2.5
     ortho_init: true
+
+# SphereRoll3D-v2 (the axle tilt observed): the same settings, made to fine-tune the 3D
+# follower's distilled actor (python -m studies.distill3d, then --init-from).
+SphereRoll3D-v2: *sphere3d

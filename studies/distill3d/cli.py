@@ -1,0 +1,78 @@
+"""Command line of the distillation: DAgger from :class:`baselines.PathFollower3D`.
+
+The follower sees SphereRoll-v1's 14 observation entries and integrates the axle tilt; the
+student sees SphereRoll3D-v2's 15, the tilt included, and keeps no state. It is trained on
+random steps (twice as many), lines and circles from env reset seeds 10000 on, never on the
+evaluation seeds 0-9 or the paper's circle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from agents.distill import DaggerConfig, dagger
+from agents.shipped import export_policy, paper_circle_rms
+from baselines import PathFollower3D
+from sphere_env.cli import HelpFormatter
+
+ENV_ID = "SphereRoll3D-v2"
+#: Training tasks of each round: steps weigh twice (the learned policy's targets are steps).
+TASKS = ("step", "step", "line", "circle")
+#: SphereRoll-v1's observation entries, which the follower reads.
+FOLLOWER_ENTRIES = 14
+
+
+def follower_view(observation):
+    """The follower's observation: v2's without the tilt entry."""
+    return observation[:, :FOLLOWER_ENTRIES]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m studies.distill3d",
+        formatter_class=HelpFormatter,
+        description=__doc__.split("\n\n")[0],
+    )
+    parser.add_argument("--out", default="runs/distill3d", help="output directory")
+    parser.add_argument("--control-dt", type=float, default=0.1, help="control period, s")
+    parser.add_argument("--rounds", type=int, default=6, help="DAgger rounds (the first: expert)")
+    parser.add_argument("--episodes", type=int, default=32, help="episodes per task and round")
+    parser.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="layer widths")
+    parser.add_argument("--epochs", type=int, default=60, help="epochs of each refit")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the network's fit")
+    ns = parser.parse_args(argv)
+    try:
+        config = DaggerConfig(
+            env_id=ENV_ID,
+            control_dt=ns.control_dt,
+            tasks=TASKS,
+            rounds=ns.rounds,
+            episodes=ns.episodes,
+            hidden=ns.hidden,
+            epochs=ns.epochs,
+            seed=ns.seed,
+        )
+        expert = PathFollower3D(ns.control_dt)
+    except ValueError as exc:
+        parser.error(str(exc))
+    begin = time.perf_counter()
+    student, history = dagger(config, expert, follower_view)
+    wall = time.perf_counter() - begin
+    student.metadata["training"] = {
+        "command": shlex.join(["python", "-m", "studies.distill3d", *(argv or sys.argv[1:])]),
+        "method": "DAgger from baselines.PathFollower3D (studies.distill3d)",
+        "seed": ns.seed,
+        "timesteps": history[-1]["samples"],
+        "wall_time_s": round(wall, 1),
+        "task": list(TASKS),
+        "env_kwargs": {},
+        "rounds": history,
+    }
+    student.metadata["evaluation"] = paper_circle_rms(student)
+    path = export_policy(student, Path(ns.out))
+    print(f"wrote {path} ({wall / 60:.1f} min)")
+    return 0

@@ -10,6 +10,7 @@ every reset. Nothing in ``sphere_env`` changes; each group runs at native speed.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -199,12 +200,13 @@ def make_sb3_env(env_id: str, task: str, num_envs: int, monitor: bool = True, **
 
 
 class VecRewardScale(VecEnvWrapper):
-    """Reward shaping for training: ``scale * (r - control_dt * w * e^2)``.
+    """Reward shaping for training: ``scale * (r - control_dt * (w e^2 + k max(0, |t| - t0)))``.
 
     ``scale`` multiplies the env's reward (SAC's entropy bonus competes with the reward scale);
     ``squared_error_weight`` ``w`` (1/m) adds a penalty on the squared tracking error ``e``
     (``info["tracking_error"]``), which weighs large errors (the start from rest) more, as the
-    RMS error does. Both default to no change.
+    RMS error does; ``tilt_weight`` ``k`` (m/rad) penalizes the 3D robot's axle tilt ``t``
+    (``info["axle_tilt"]``) beyond ``tilt_free`` ``t0`` (rad). All default to no change.
     """
 
     def __init__(
@@ -213,11 +215,15 @@ class VecRewardScale(VecEnvWrapper):
         scale: float = 1.0,
         squared_error_weight: float = 0.0,
         control_dt: float = 0.0,
+        tilt_weight: float = 0.0,
+        tilt_free: float = math.radians(40.0),
     ):
         super().__init__(venv)
         self.scale = float(scale)
         self.squared_error_weight = float(squared_error_weight)
         self.control_dt = float(control_dt)
+        self.tilt_weight = float(tilt_weight)
+        self.tilt_free = float(tilt_free)
 
     def reset(self):
         return self.venv.reset()
@@ -227,6 +233,10 @@ class VecRewardScale(VecEnvWrapper):
         if self.squared_error_weight:
             err = np.array([info.get("tracking_error", 0.0) for info in infos])
             rewards = rewards - self.control_dt * self.squared_error_weight * err**2
+        if self.tilt_weight:
+            tilt = np.abs([info.get("axle_tilt", 0.0) for info in infos])
+            excess = np.maximum(0.0, tilt - self.tilt_free)
+            rewards = rewards - self.control_dt * self.tilt_weight * excess
         return obs, (rewards * self.scale).astype(np.float32), dones, infos
 
 

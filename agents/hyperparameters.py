@@ -33,6 +33,7 @@ OWN_KEYS = (
     "gamma_horizon",
     "reward_scale",
     "squared_error_weight",
+    "tilt_weight",
     "action_scale",
     "randomize",
 )

@@ -79,7 +79,11 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
     # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
     # syncs VecNormalize statistics through them).
     env = VecRewardScale(
-        env, own.get("reward_scale", 1.0), own.get("squared_error_weight", 0.0), args.control_dt
+        env,
+        own.get("reward_scale", 1.0),
+        own.get("squared_error_weight", 0.0),
+        args.control_dt,
+        tilt_weight=own.get("tilt_weight", 0.0),
     )
     normalize = own.get("normalize")
     if normalize:

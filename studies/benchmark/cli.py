@@ -17,7 +17,7 @@ from sphere_env.cli import HelpFormatter
 
 from ..common.parallel import add_arguments, check_jobs
 from . import verdict
-from .config import ENVS, POLICIES, QUICK, TASKS, Config, check_config
+from .config import BENCHMARK_POLICIES, ENVS, QUICK, TASKS, Config, check_config
 from .grid import run, run_seed_study
 from .limits import optimal_rows
 from .output import write_outputs
@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envs", nargs="+", help=f"subset of {ENVS}")
     parser.add_argument("--control-dts", nargs="+", type=float, help="control periods, s")
     parser.add_argument("--tasks", nargs="+", help=f"subset of {TASKS}")
-    parser.add_argument("--policies", nargs="+", help=f"subset of {POLICIES}")
+    parser.add_argument("--policies", nargs="+", help=f"subset of {BENCHMARK_POLICIES}")
     parser.add_argument("--seeds", nargs="+", type=int, help="evaluation seeds (all: 0 1 2)")
     parser.add_argument("--no-robustness", action="store_true", help="nominal plant only")
     parser.add_argument("--no-plots", action="store_true")

@@ -7,9 +7,12 @@ from dataclasses import dataclass
 
 from sphere_env.config import EnvConfig, substeps
 
-from ..common.policies import POLICIES, load_factory
+from ..common.policies import AGENT_ENV, POLICIES, load_factory
 
 ENVS = ("SphereRoll-v0", "SphereRoll-v1", "SphereRoll3D-v0", "SphereRoll3D-v1")
+#: The policies that drive one of the benchmark's envs (the SphereRoll3D-v2 agent is judged by
+#: ``studies.follower3d``, on its own env).
+BENCHMARK_POLICIES = tuple(p for p in POLICIES if AGENT_ENV.get(p, ENVS[0]) in ENVS)
 TASKS = ("step", "line", "circle", "paper_circle")
 CONDITIONS = {
     "nominal": {},
@@ -29,7 +32,7 @@ class Config:
     envs: tuple[str, ...] = ENVS
     control_dts: tuple[float, ...] = (0.001, 0.1, 0.15)
     tasks: tuple[str, ...] = TASKS
-    policies: tuple[str, ...] = POLICIES
+    policies: tuple[str, ...] = BENCHMARK_POLICIES
     seeds: tuple[int, ...] = (0, 1, 2)
     #: Robustness conditions, each run on these envs, control periods and tasks.
     conditions: tuple[str, ...] = (

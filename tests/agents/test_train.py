@@ -185,6 +185,31 @@ def test_reward_shaping_adds_squared_error_and_scales():
     np.testing.assert_allclose(r1, 3.0 * (r0 - 0.1 * 50.0 * err**2), rtol=1e-5)
 
 
+def test_reward_shaping_penalizes_the_axle_tilt_beyond_its_free_range():
+    """Against the tilt MuJoCo reports: the 3D robot tilted by sideways rolling."""
+    pytest.importorskip("mujoco")
+    from agents.envs import make_sb3_env
+
+    kwargs = dict(monitor=False, control_dt=0.1, physics_dt=0.005)
+    plain = make_sb3_env("SphereRoll3D-v2", "step", 2, **kwargs)
+    shaped = agent_envs.VecRewardScale(
+        make_sb3_env("SphereRoll3D-v2", "step", 2, **kwargs),
+        control_dt=0.1,
+        tilt_weight=2.0,
+        tilt_free=0.1,
+    )
+    for env in (plain, shaped):
+        env.seed(0)
+        env.reset()
+    act = np.array([[0.0, 0.6], [0.0, -0.6]], np.float32)  # roll sideways: the axle tilts
+    for _ in range(8):
+        _, r0, _, infos = plain.step(act)
+        _, r1, _, _ = shaped.step(act)
+    tilt = np.abs([i["axle_tilt"] for i in infos])
+    assert np.all(tilt > 0.15)
+    np.testing.assert_allclose(r1, r0 - 0.1 * 2.0 * (tilt - 0.1), rtol=1e-5)
+
+
 @pytest.mark.parametrize(
     "extra, message",
     [

@@ -391,9 +391,11 @@ def write_index(directory: str | Path | None = None) -> Path:
                 "timesteps", 0
             ):  # the exported policy is an earlier evaluation's best
                 steps += f" (exported: best at {best['timesteps']})"
+            # an agent trained in stages records their total
+            wall = tr.get("total_wall_time_s", tr.get("wall_time_s", float("nan")))
             lines.append(
                 f"| `{prefix}{stem}.pt` | {algo} | {env_id} | {dt:g} | "
-                f"{steps} | {tr.get('wall_time_s', float('nan')) / 60:.1f} | "
+                f"{steps} | {wall / 60:.1f} | "
                 f"{tr.get('seed', '?')} | {'?' if rms is None else f'{1000 * rms:.1f}'} | "
                 f"`{tr.get('command', '?')}` |"
             )

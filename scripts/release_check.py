@@ -35,7 +35,8 @@ def check(directory) -> list[str]:
             for k in ("command", "seed", "timesteps", "wall_time_s")
             if not training.get(k) and training.get(k) != 0
         ]
-        minutes = (training.get("wall_time_s") or 0.0) / 60.0
+        # an agent trained in stages counts all of them
+        minutes = (training.get("total_wall_time_s") or training.get("wall_time_s") or 0.0) / 60.0
         status = []
         if size > MAX_BYTES:
             status.append(f"{size} bytes > {MAX_BYTES}")

@@ -276,7 +276,9 @@ def main(argv=None) -> int:
         parser.error(f"scheduler {ns.scheduler!r} cannot be reached: {exc}")
     out = Path(ns.out)
     out.mkdir(parents=True, exist_ok=True)
-    reports.write_csv(out / "runs.csv", rows)
+    # path rows carry the car-model optimum, step rows do not: every key is a column
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    reports.write_csv(out / "runs.csv", rows, columns)
     table = summary_table(rows)
     (out / "targets.md").write_text(
         "# Policies on SphereRoll3D-v1 against the path-following targets\n\n"

@@ -31,19 +31,25 @@ import math
 
 import numpy as np
 
-from .lqr import LQR
+from .base import AxisModel, check_real
 
-__all__ = ["car_optimal_tracking", "sustained_acceleration"]
+__all__ = ["car_model", "car_optimal_tracking", "sustained_acceleration"]
 
 
 def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)) -> float:
     """Ground acceleration (m/s^2) the decoupled axis sustains with its pendulum held at
     ``max_pendulum`` rad (linear steady state), at most the one its torque bound allows."""
-    model = LQR(0.1, params).axis_model
-    radius = model.params.radius
+    model = AxisModel(params, "rolling")
     angle, torque = model.steady_acceleration()  # per unit rolling acceleration (rad/s^2)
     rolling = min(max_pendulum / abs(angle), model.params.max_torque / abs(torque))
-    return float(rolling * radius)
+    return float(rolling * model.params.radius)
+
+
+def car_model(params=None, max_pendulum: float = math.radians(45.0)) -> tuple[float, float]:
+    """``(radius, a_max)``: all of the robot that the car model sees. Robots that share them
+    (both masses scaled alike, say) have the same optimum."""
+    radius = AxisModel(params, "rolling").params.radius
+    return float(radius), sustained_acceleration(params, max_pendulum)
 
 
 def _rhs(state, control, radius):
@@ -104,8 +110,8 @@ def car_optimal_tracking(
 
     reference = np.asarray(reference, dtype=float)
     steps = len(reference) - 1
-    radius = LQR(control_dt, params).params.radius
-    a_max = sustained_acceleration(params, max_pendulum)
+    control_dt = check_real(control_dt, "control_dt")
+    radius, a_max = car_model(params, max_pendulum)
     late = np.arange(steps + 1) * control_dt >= settle_time - 1e-9
 
     opti = ca.Opti()

@@ -62,9 +62,16 @@ OPTIMUM_FACTOR, OPTIMUM_DT = 1.2, 0.1
 
 
 def run_batch(
-    policy, task: str, control_dt: float, seeds, params: dict, env_id: str = ENV_ID
+    policy,
+    task: str,
+    control_dt: float,
+    seeds,
+    params: dict,
+    env_id: str = ENV_ID,
+    optimum: dict | None = None,
 ) -> list[dict]:
-    """One episode per seed in the vector env; the per-episode figures the targets need."""
+    """One episode per seed in the vector env; the per-episode figures the targets need
+    (``optimum`` maps a path's seed to its car-model optimum, which its target then heeds)."""
     task_arg = task_argument(task)
     records = run_vector(
         env_id, control_dt, task, seeds, policy, {"params": params}, ("axle_tilt", "slip_speed")
@@ -85,18 +92,25 @@ def run_batch(
             "mujoco_warnings": rec["mujoco_warnings"],
             "ended_early": rec["nonfinite"],  # the 3D env ends an episode only then
         }
+        if optimum is not None:
+            row["car_optimum_rms_after_3s_m"] = optimum[int(seed)]
         row["meets_targets"] = meets_targets(row, task)
         rows.append(row)
     return rows
 
 
+def _path(task, seed: int):
+    """``(trajectory, episode_time)`` of a seed's episode, drawn as the 3D env draws it: the
+    decoupled env, whose tasks it shares, resets without MuJoCo."""
+    env = gym.make("SphereRoll-v1", task=task)
+    env.reset(seed=int(seed))
+    return env.unwrapped.trajectory, env.unwrapped.episode_time
+
+
 def _start_direction(task, seed: int) -> float:
     """Angle (deg) of the reference's first motion (or of the target) from the rolling
-    direction the robot starts in (ground +y), positive toward +x. The path is drawn as the
-    3D env draws it: the decoupled env, whose tasks it shares, resets without MuJoCo."""
-    env = gym.make("SphereRoll-v1", task=task)
-    env.reset(seed=seed)
-    trajectory = env.unwrapped.trajectory
+    direction the robot starts in (ground +y), positive toward +x."""
+    trajectory, _ = _path(task, seed)
     position, velocity, _ = trajectory(0.0)
     start = getattr(trajectory, "initial_position", position)
     direction = velocity if np.hypot(*velocity) > 1e-9 else position - start
@@ -110,10 +124,9 @@ def car_optimum(robot: str, task: str, seeds) -> list[float]:
 
     out = []
     for seed in seeds:
-        env = gym.make("SphereRoll-v1", task=task)  # draws the path as the 3D env does
-        env.reset(seed=int(seed))
-        times = np.arange(round(env.unwrapped.episode_time / OPTIMUM_DT) + 1) * OPTIMUM_DT
-        reference = np.array([evaluate(env.unwrapped.trajectory, t)[:2] for t in times])
+        trajectory, episode_time = _path(task, seed)
+        times = np.arange(round(episode_time / OPTIMUM_DT) + 1) * OPTIMUM_DT
+        reference = np.array([evaluate(trajectory, t)[:2] for t in times])
         result = car_optimal_tracking(
             reference, OPTIMUM_DT, ROBOTS[robot] or None, settle_time=SETTLE_TIME
         )
@@ -151,15 +164,8 @@ def run_cell(name, dt, robot, task, seeds, pretrained_dir=None, optimum=None) ->
     if policy is None:
         return []
     seeds = [0] if task == "paper_circle" else seeds
-    batch = run_batch(policy, task, dt, seeds, params, env_id)
-    rows = []
-    for r in batch:
-        row = {"policy": name, "control_dt": dt, "robot": robot, "task": task, **r}
-        if optimum is not None:
-            row["car_optimum_rms_after_3s_m"] = optimum[r["seed"]]
-            row["meets_targets"] = meets_targets(row, task)
-        rows.append(row)
-    return rows
+    batch = run_batch(policy, task, dt, seeds, params, env_id, optimum)
+    return [{"policy": name, "control_dt": dt, "robot": robot, "task": task, **r} for r in batch]
 
 
 def run(
@@ -167,11 +173,25 @@ def run(
 ) -> list[dict]:
     """Every cell (:func:`run_cell`), on ``jobs`` processes or a Dask cluster
     (:func:`studies.common.parallel.run_map`)."""
-    paths = [(robot, task, list(seeds)) for robot in robots for task in ("line", "circle")]
-    optima = run_map(car_optimum, paths, jobs, scheduler)
-    optimum = {
+    from baselines.car_optimum import car_model
+
+    # one solve per car model: robots that share radius and acceleration share the optimum
+    first_of = {}
+    for robot in robots:
+        first_of.setdefault(car_model(ROBOTS[robot] or None), robot)
+    paths = [
+        (robot, task, list(seeds)) for robot in first_of.values() for task in ("line", "circle")
+    ]
+    solved = {
         (robot, task): dict(zip(seeds, values, strict=True))
-        for (robot, task, _), values in zip(paths, optima, strict=True)
+        for (robot, task, _), values in zip(
+            paths, run_map(car_optimum, paths, jobs, scheduler), strict=True
+        )
+    }
+    optimum = {
+        (robot, task): solved[first_of[car_model(ROBOTS[robot] or None)], task]
+        for robot in robots
+        for task in ("line", "circle")
     }
     work = [
         (name, dt, robot, task, list(seeds), pretrained_dir, optimum.get((robot, task)))

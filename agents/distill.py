@@ -24,7 +24,7 @@ import torch
 
 import sphere_env  # noqa: F401  (registers the ids)
 
-from .shipped import PretrainedPolicy, build_actor
+from .shipped import FORMAT_VERSION, PretrainedPolicy, build_actor
 
 __all__ = ["DaggerConfig", "collect", "dagger", "fit_actor"]
 
@@ -95,13 +95,27 @@ def collect(
 
 def fit_actor(
     observations: np.ndarray, labels: np.ndarray, config: DaggerConfig, norm: dict
-) -> torch.nn.Sequential:
-    """A fresh MLP fit to ``labels`` by mean squared error on normalized observations."""
+) -> PretrainedPolicy:
+    """A fresh actor fit to ``labels`` by mean squared error on the observations as it
+    normalizes them (``norm``: frozen VecNormalize statistics)."""
     torch.manual_seed(config.seed)
     actor = build_actor(observations.shape[1], list(config.hidden), labels.shape[1], "tanh")
-    mean, scale = np.asarray(norm["mean"]), np.sqrt(np.asarray(norm["var"]) + norm["epsilon"])
-    x = np.clip((observations - mean) / scale, -norm["clip_obs"], norm["clip_obs"])
-    x = torch.as_tensor(x, dtype=torch.float32)
+    student = PretrainedPolicy(
+        actor,
+        {
+            "format": FORMAT_VERSION,
+            "algo": "ppo",
+            "env_id": config.env_id,
+            "control_dt": config.control_dt,
+            "obs_dim": int(observations.shape[1]),
+            "act_dim": int(labels.shape[1]),
+            "hidden": list(config.hidden),
+            "activation": "tanh",
+            "squash": "clip",
+            "obs_norm": norm,
+        },
+    )
+    x = torch.as_tensor(student.normalize(observations), dtype=torch.float32)
     y = torch.as_tensor(labels, dtype=torch.float32)
     optimizer = torch.optim.Adam(actor.parameters(), lr=config.learning_rate)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, config.epochs)
@@ -114,7 +128,7 @@ def fit_actor(
             loss.backward()
             optimizer.step()
         schedule.step()
-    return actor.eval()
+    return student
 
 
 def dagger(
@@ -143,24 +157,8 @@ def dagger(
                 "epsilon": 1e-8,
                 "clip_obs": 10.0,
             }
-        actor = fit_actor(observations, labels, config, norm)
-        student = PretrainedPolicy(
-            actor,
-            {
-                "format": 1,
-                "algo": "ppo",
-                "env_id": config.env_id,
-                "control_dt": config.control_dt,
-                "obs_dim": int(observations.shape[1]),
-                "act_dim": int(labels.shape[1]),
-                "hidden": list(config.hidden),
-                "activation": "tanh",
-                "squash": "clip",
-                "obs_norm": norm,
-            },
-        )
-        with torch.no_grad():
-            fit = student.predict(observations)[0]
+        student = fit_actor(observations, labels, config, norm)
+        fit = student.predict(observations)[0]
         record = {
             "round": round_index,
             "samples": int(len(observations)),

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-import time
 from pathlib import Path
 
 from agents.distill import DaggerConfig, dagger
@@ -59,15 +58,14 @@ def main(argv=None) -> int:
         expert = PathFollower3D(ns.control_dt)
     except ValueError as exc:
         parser.error(str(exc))
-    begin = time.perf_counter()
     student, history = dagger(config, expert, follower_view)
-    wall = time.perf_counter() - begin
+    wall = history[-1]["wall_time_s"]
     student.metadata["training"] = {
         "command": shlex.join(["python", "-m", "studies.distill3d", *(argv or sys.argv[1:])]),
         "method": "DAgger from baselines.PathFollower3D (studies.distill3d)",
         "seed": ns.seed,
         "timesteps": history[-1]["samples"],
-        "wall_time_s": round(wall, 1),
+        "wall_time_s": wall,
         "task": list(TASKS),
         "env_kwargs": {},
         "rounds": history,

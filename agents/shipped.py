@@ -39,6 +39,7 @@ __all__ = [
     "paper_circle_rms",
     "policy_from_sb3",
     "training_seeds",
+    "training_wall_time_s",
     "write_index",
 ]
 
@@ -360,6 +361,12 @@ def paper_circle_rms(policy: PretrainedPolicy, env_id: str | None = None) -> dic
     }
 
 
+def training_wall_time_s(training: dict) -> float | None:
+    """The wall time (s) an agent's training took, all stages of an agent trained in stages
+    (``total_wall_time_s``), from its metadata's ``training`` record; None if not recorded."""
+    return training.get("total_wall_time_s", training.get("wall_time_s"))
+
+
 def write_index(directory: str | Path | None = None) -> Path:
     """Write ``README.md`` in ``directory``: a table of its agents and how each was trained."""
     directory = Path(directory) if directory is not None else PRETRAINED_DIR
@@ -391,8 +398,8 @@ def write_index(directory: str | Path | None = None) -> Path:
                 "timesteps", 0
             ):  # the exported policy is an earlier evaluation's best
                 steps += f" (exported: best at {best['timesteps']})"
-            # an agent trained in stages records their total
-            wall = tr.get("total_wall_time_s", tr.get("wall_time_s", float("nan")))
+            wall = training_wall_time_s(tr)
+            wall = float("nan") if wall is None else wall
             lines.append(
                 f"| `{prefix}{stem}.pt` | {algo} | {env_id} | {dt:g} | "
                 f"{steps} | {wall / 60:.1f} | "

@@ -13,7 +13,13 @@ from __future__ import annotations
 import json
 import sys
 
-from agents.shipped import PRETRAINED_DIR, SEEDS_DIR, available, file_stem
+from agents.shipped import (
+    PRETRAINED_DIR,
+    SEEDS_DIR,
+    available,
+    file_stem,
+    training_wall_time_s,
+)
 
 MAX_BYTES = 2 * 2**20
 BUDGET_MIN = {"SphereRoll3D": 60.0, "SphereRoll": 30.0}
@@ -35,8 +41,7 @@ def check(directory) -> list[str]:
             for k in ("command", "seed", "timesteps", "wall_time_s")
             if not training.get(k) and training.get(k) != 0
         ]
-        # an agent trained in stages counts all of them
-        minutes = (training.get("total_wall_time_s") or training.get("wall_time_s") or 0.0) / 60.0
+        minutes = (training_wall_time_s(training) or 0.0) / 60.0
         status = []
         if size > MAX_BYTES:
             status.append(f"{size} bytes > {MAX_BYTES}")

@@ -32,6 +32,7 @@ from collections import defaultdict
 import numpy as np
 
 from agents.shipped import training_seeds
+from sphere_env.registration import MODEL_OF_ID
 
 from ..common.episodes import episode_metrics, run_episodes
 from ..common.parallel import run_map
@@ -47,7 +48,8 @@ CLASSICAL_FAMILIES = ("CT-tuned", "LQR", "LQR-tuned", "MPC")
 LEARNED_FAMILIES = ("PPO", "SAC")
 #: Random test tasks, then the held-out shape.
 TEST_TASKS = ("step", "line", "circle", "figure_eight")
-ENVS = ("SphereRoll-v0", "SphereRoll-v1")
+#: The decoupled envs, where every family has a version.
+ENVS = tuple(MODEL_OF_ID)
 #: Episode length (s) on the held-out figure-eights: the whole 20 s shape, most of the 30 s one.
 FIGURE_EIGHT_TIME = 20.0
 #: Thresholds (m) of the performance profiles.

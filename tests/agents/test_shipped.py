@@ -104,3 +104,31 @@ def test_shipped_agents_load_small_and_documented(key):
         obs, *_ = env.step(action)
     batch, _ = policy.predict(np.array(seen))
     np.testing.assert_allclose(batch, [policy.predict(o)[0] for o in seen], rtol=0, atol=1e-6)
+
+
+def test_index_shows_run_folders_not_machine_paths(tmp_path):
+    """The index written from an agent's metadata shows absolute output folders as runs/<name>
+    and leaves relative paths and units alone."""
+    from agents.shipped import write_index
+
+    model, vecnorm = _model("ppo")
+    command = (
+        "python -m agents.train --out /home/someone/exp/run_s0 --export /tmp/export "
+        "--init-from agents/pretrained/ppo_SphereRoll-v1_dt0.1.pt"
+    )
+    training = {
+        "command": command,
+        "seed": 0,
+        "timesteps": 1,
+        "wall_time_s": 1.0,
+        "note": "speed 0.3 m/s; stage 1 in /home/someone/exp/stage1",
+    }
+    policy = policy_from_sb3(
+        model, vecnorm, env_id="SphereRoll-v1", control_dt=0.1, training=training
+    )
+    export_policy(policy, tmp_path)
+    index = write_index(tmp_path).read_text()
+    assert "/home/someone" not in index and "/tmp/export" not in index
+    assert "--out runs/run_s0 --export runs/export" in index
+    assert "--init-from agents/pretrained/ppo_SphereRoll-v1_dt0.1.pt" in index
+    assert "speed 0.3 m/s; stage 1 in runs/stage1" in index

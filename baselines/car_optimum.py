@@ -39,7 +39,10 @@ __all__ = ["car_model", "car_optimal_tracking", "sustained_acceleration"]
 def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)) -> float:
     """Ground acceleration (m/s^2) the decoupled axis sustains with its pendulum held at
     ``max_pendulum`` rad (linear steady state), at most the one its torque bound allows."""
-    model = AxisModel(params, "rolling")
+    return _sustained(AxisModel(params, "rolling"), max_pendulum)
+
+
+def _sustained(model: AxisModel, max_pendulum: float) -> float:
     angle, torque = model.steady_acceleration()  # per unit rolling acceleration (rad/s^2)
     rolling = min(max_pendulum / abs(angle), model.params.max_torque / abs(torque))
     return float(rolling * model.params.radius)
@@ -48,8 +51,8 @@ def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)
 def car_model(params=None, max_pendulum: float = math.radians(45.0)) -> tuple[float, float]:
     """``(radius, a_max)``: all of the robot that the car model sees. Robots that share them
     (both masses scaled alike, say) have the same optimum."""
-    radius = AxisModel(params, "rolling").params.radius
-    return float(radius), sustained_acceleration(params, max_pendulum)
+    model = AxisModel(params, "rolling")
+    return float(model.params.radius), _sustained(model, max_pendulum)
 
 
 def _rhs(state, control, radius):

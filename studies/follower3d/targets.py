@@ -176,9 +176,10 @@ def run(
     from baselines.car_optimum import car_model
 
     # one solve per car model: robots that share radius and acceleration share the optimum
+    model_of = {robot: car_model(ROBOTS[robot] or None) for robot in robots}
     first_of = {}
     for robot in robots:
-        first_of.setdefault(car_model(ROBOTS[robot] or None), robot)
+        first_of.setdefault(model_of[robot], robot)
     paths = [
         (robot, task, list(seeds)) for robot in first_of.values() for task in ("line", "circle")
     ]
@@ -189,7 +190,7 @@ def run(
         )
     }
     optimum = {
-        (robot, task): solved[first_of[car_model(ROBOTS[robot] or None)], task]
+        (robot, task): solved[first_of[model_of[robot]], task]
         for robot in robots
         for task in ("line", "circle")
     }

@@ -53,9 +53,6 @@ __all__ = ["Args", "build_parser", "check_args", "hyperparams_of", "main", "pars
 #: Offset of the training envs' reset seeds (``TRAIN_SEED_OFFSET + seed + i`` for sub-env i).
 TRAIN_SEED_OFFSET = 1_000_000
 
-#: Offset of the training envs' reset seeds (``TRAIN_SEED_OFFSET + seed + i`` for sub-env i).
-TRAIN_SEED_OFFSET = 1_000_000
-
 
 def build_parser():
     """The parser of ``python -m agents.train``: one ``--flag`` per field of :class:`Args`."""

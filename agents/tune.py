@@ -31,6 +31,9 @@ training reward. The score is reported to Optuna; a trial is pruned when it fall
 median of earlier trials at the same step. The objective is the trial's best score. (The
 trained run itself, and ``--export``, keep the policy of the best mean evaluation reward.)
 
+With ``--enqueue-defaults`` the first trial of a new study takes the env's YAML entry's own
+values (:func:`entry_params`), so the study says whether it beats the settings it started from.
+
 At the end the worker writes the study's best parameters as a hyperparameter file (the env's
 full YAML entry with the best values applied) that ``agents.train --hyperparams-file`` reads.
 ``--trials 0`` only writes that file, e.g. once all workers are done.
@@ -61,6 +64,7 @@ __all__ = [
     "SEARCH_SPACES",
     "TuneArgs",
     "best_hyperparams",
+    "entry_params",
     "make_storage",
     "main",
     "run",
@@ -123,6 +127,71 @@ def _sac_space(trial) -> dict[str, Any]:
 SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space}
 
 
+class _SpaceCheck:
+    """A stand-in for an Optuna trial that returns given values and notes those the search
+    space does not offer."""
+
+    def __init__(self, params: dict[str, Any]):
+        self.params, self.problems = params, []
+
+    def suggest_categorical(self, name, choices):
+        if self.params[name] not in choices:
+            self.problems.append(
+                f"{name} must be one of {tuple(choices)}, got {self.params[name]!r}"
+            )
+        return self.params[name]
+
+    def suggest_float(self, name, low, high, log=False):
+        if not low <= self.params[name] <= high:
+            self.problems.append(f"{name} must be in [{low}, {high}], got {self.params[name]!r}")
+        return self.params[name]
+
+
+def _learning_rate(value) -> float:
+    """A YAML learning rate as the search space samples it: ``lin_<x>`` is ``x``."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        return float(value[4:])
+    return float(value)
+
+
+def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
+    """The search-space parameters of a YAML entry (the inverse of :data:`SEARCH_SPACES`), so
+    that a study can start from the entry's own values (``--enqueue-defaults``).
+
+    Raises ``ValueError`` if the entry lies outside the search space: a value the space does
+    not offer, or a randomization other than both masses by the same range.
+    """
+    choice(algo, "algo", ALGOS)
+    policy_kwargs = entry.get("policy_kwargs") or {}
+    randomize = dict(entry.get("randomize") or {})
+    r = randomize.get("sphere_mass", 0.0)
+    if randomize and randomize != {"sphere_mass": r, "pendulum_mass": r}:
+        raise ValueError(f"randomize must be both masses by one range, got {randomize!r}")
+    params: dict[str, Any] = {
+        "learning_rate": _learning_rate(entry["learning_rate"]),
+        "gamma_horizon": entry["gamma_horizon"],
+        "randomize_range": r,
+        "squared_error_weight": entry.get("squared_error_weight", 0.0),
+    }
+    if algo == "ppo":
+        for key in ("n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range"):
+            params[key] = entry[key]
+        params["log_std_init"] = policy_kwargs["log_std_init"]
+    else:
+        width, *rest = policy_kwargs["net_arch"]
+        if rest != [width]:
+            raise ValueError(f"net_arch must be two equal layers, got {policy_kwargs['net_arch']}")
+        params["net_width"] = width
+        for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
+            params[key] = entry[key]
+        params["reward_scale"] = entry.get("reward_scale", 1.0)
+    check = _SpaceCheck(params)
+    SEARCH_SPACES[algo](check)
+    if check.problems:
+        raise ValueError(check.problems[0])
+    return params
+
+
 @dataclass
 class TuneArgs:
     """Command-line arguments of ``python -m agents.tune``."""
@@ -152,6 +221,10 @@ class TuneArgs:
     sampler_seed: int | None = field(default=None, metadata={"help": "TPE sampler seed (random)"})
     startup_trials: int = field(default=5, metadata={"help": "random trials first"})
     hyperparams: list[str] = field(default_factory=list, metadata={"help": "fixed overrides"})
+    enqueue_defaults: bool = field(
+        default=False,
+        metadata={"help": "a new study's first trial takes the YAML entry's own values"},
+    )
     best_file: str | None = field(
         default=None, metadata={"help": "best-parameter YAML (OUT/STUDY/best_ALGO.yml)"}
     )
@@ -254,6 +327,10 @@ def check_tune_args(args: TuneArgs) -> None:
     if args.n_envs is not None and args.n_envs < 1:
         raise ValueError(f"n_envs must be an integer >= 1, got {args.n_envs!r}")
     check_args(_train_args(args, [], Path(args.out)))  # env, period, fixed hyperparameters
+    if args.enqueue_defaults:  # the entry must lie inside the search space
+        entry_params(
+            args.algo, apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
+        )
 
 
 def _train_args(args: TuneArgs, overrides: list[str], out: Path) -> Args:
@@ -322,6 +399,9 @@ def run(args: TuneArgs) -> dict[str, Any]:
                 n_startup_trials=args.startup_trials, n_warmup_steps=0
             ),
         )
+        if args.enqueue_defaults and not study.trials:
+            defaults = apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
+            study.enqueue_trial(entry_params(args.algo, defaults))
         study.set_user_attr("algo", args.algo)
         study.set_user_attr("env", args.env)
         study.set_user_attr("control_dt", args.control_dt)

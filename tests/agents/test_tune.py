@@ -194,3 +194,87 @@ def test_search_spaces_hold_the_training_reward_and_randomization():
         assert own["squared_error_weight"] == 10.0
         # the randomization reaches the env's arguments
         assert env_kwargs(args, own)["randomize"] == {"sphere_mass": 0.3, "pendulum_mass": 0.3}
+
+
+def _resolved(entry, control_dt=0.1):
+    own, kwargs = resolve_hyperparams(entry, control_dt)
+    lr = kwargs["learning_rate"]
+    kwargs["learning_rate"] = lr(1.0) if callable(lr) else lr
+    return own, kwargs
+
+
+@pytest.mark.parametrize(
+    ("algo", "path"),
+    [
+        ("ppo", None),
+        ("sac", None),
+        ("sac", ROOT / "agents" / "hyperparams" / "sac_randomized.yml"),
+        ("ppo", ROOT / "agents" / "hyperparams" / "tuned" / "ppo_SphereRoll-v0_dt0.1.yml"),
+    ],
+)
+def test_entry_params_replay_the_entry(algo, path):
+    """A YAML entry's search-space parameters, replayed through the search space, give the
+    entry back: the first trial of --enqueue-defaults trains with the file's own settings."""
+    from agents.hyperparameters import apply_overrides
+    from agents.tune import entry_params
+
+    env = "SphereRoll-v0" if path is not None and "v0" in path.name else "SphereRoll-v1"
+    entry = load_hyperparams(algo, env, path)
+    replayed = apply_overrides(entry, overrides_of(entry_params(algo, entry), algo))
+    own, kwargs = _resolved(entry)
+    own_r, kwargs_r = _resolved(replayed)
+    # the replay writes the reward weight and the randomization out, 0 where the entry has none
+    nominal = {"sphere_mass": 0.0, "pendulum_mass": 0.0}
+    expected = {
+        **own,
+        "squared_error_weight": own.get("squared_error_weight", 0.0),
+        "randomize": own.get("randomize", nominal),
+    }
+    assert own_r == expected
+    assert kwargs_r.keys() == kwargs.keys()
+    for key, value in kwargs.items():
+        assert kwargs_r[key] == (pytest.approx(value) if isinstance(value, float) else value), key
+
+
+def test_entry_params_match_a_study_that_enqueued_the_defaults():
+    """The recorded PPO study of SphereRoll-v0 at 0.15 s enqueued ppo.yml's values as trial 0
+    by hand; entry_params gives the same parameters."""
+    import json
+
+    from agents.tune import entry_params
+
+    record = json.loads(
+        (ROOT / "agents/hyperparams/tuned/ppo_SphereRoll-v0_dt0.15.study.json").read_text()
+    )
+    trial0 = next(t for t in record["trials"] if t["number"] == 0)
+    assert entry_params("ppo", load_hyperparams("ppo", "SphereRoll-v0")) == pytest.approx(
+        trial0["params"]
+    )
+
+
+def test_entry_params_refuse_an_entry_outside_the_search_space():
+    from agents.tune import entry_params
+
+    entry = load_hyperparams("sac", "SphereRoll-v1")
+    with pytest.raises(ValueError, match=r"net_width must be one of \(64, 128, 256\), got 100"):
+        entry_params("sac", {**entry, "policy_kwargs": {"net_arch": [100, 100]}})
+    with pytest.raises(ValueError, match="randomize must be both masses"):
+        entry_params("sac", {**entry, "randomize": {"sphere_mass": 0.1}})
+
+
+def test_enqueue_defaults_makes_trial_0_the_yaml_entry(tmp_path):
+    """--trials 0 --enqueue-defaults creates the study with the entry's values waiting as its
+    first trial (a later worker's first trial runs them)."""
+    from agents.tune import entry_params
+
+    journal = tmp_path / "study.log"
+    argv = ["--algo", "sac", "--trials", "0", "--enqueue-defaults", "--storage", str(journal),
+            "--study-name", "defaults", "--out", str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    assert main(argv) == 0  # joining again enqueues nothing more
+    study = optuna.load_study(study_name="defaults", storage=make_storage(str(journal)))
+    assert len(study.trials) == 1
+    assert study.trials[0].state == optuna.trial.TrialState.WAITING
+    assert study.trials[0].system_attrs["fixed_params"] == pytest.approx(
+        entry_params("sac", load_hyperparams("sac", "SphereRoll-v1"))
+    )

@@ -32,7 +32,8 @@ median of earlier trials at the same step. The objective is the trial's best sco
 trained run itself, and ``--export``, keep the policy of the best mean evaluation reward.)
 
 With ``--enqueue-defaults`` the first trial of a new study takes the env's YAML entry's own
-values (:func:`entry_params`), so the study says whether it beats the settings it started from.
+values (:func:`agents.search_space.entry_params`), so the study says whether it beats the
+settings it started from. The search spaces are in :mod:`agents.search_space`.
 
 At the end the worker writes the study's best parameters as a hyperparameter file (the env's
 full YAML entry with the best values applied) that ``agents.train --hyperparams-file`` reads.
@@ -57,6 +58,7 @@ from sphere_env.checks import choice
 from . import cli
 from .algos import ALGOS
 from .hyperparameters import action_scale, apply_overrides, load_hyperparams
+from .search_space import SEARCH_SPACES, entry_params, overrides_of, sampled_overrides
 from .storage import check_storage, creation_lock, make_storage
 from .train import Args, check_args, hyperparams_of, train
 
@@ -70,126 +72,6 @@ __all__ = [
     "run",
     "tracking_score",
 ]
-
-
-#: Squared-error reward weights searched (1/m): agents.train's ``squared_error_weight``.
-SQUARED_ERROR_WEIGHTS = [0.0, 1.0, 3.0, 10.0, 30.0]
-#: Domain-randomization ranges searched: ``r`` of the env's ``randomize`` on both masses.
-RANDOMIZE_RANGES = [0.0, 0.1, 0.2, 0.3]
-
-
-def _training_choices(trial) -> dict[str, Any]:
-    """The training reward and plant distribution, searched for every algorithm: the weight
-    of the squared-error penalty and the range of the sphere and pendulum mass randomization
-    (``randomize_range`` 0: factor 1, the nominal plant)."""
-    r = trial.suggest_categorical("randomize_range", RANDOMIZE_RANGES)
-    return {
-        "squared_error_weight": trial.suggest_categorical(
-            "squared_error_weight", SQUARED_ERROR_WEIGHTS
-        ),
-        "randomize.sphere_mass": r,
-        "randomize.pendulum_mass": r,
-    }
-
-
-def _ppo_space(trial) -> dict[str, Any]:
-    lr = trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True)
-    return {
-        "learning_rate": f"lin_{lr:.3g}",
-        "n_steps": trial.suggest_categorical("n_steps", [64, 128, 256]),
-        "batch_size": trial.suggest_categorical("batch_size", [512, 1024, 2048, 4096]),
-        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10, 20]),
-        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
-        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
-        "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
-        "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -2.5, -0.5),
-        **_training_choices(trial),
-    }
-
-
-def _sac_space(trial) -> dict[str, Any]:
-    width = trial.suggest_categorical("net_width", [64, 128, 256])
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
-        "batch_size": trial.suggest_categorical("batch_size", [128, 256, 512]),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "n_steps": trial.suggest_categorical("n_steps", [1, 3, 5, 8]),
-        "target_entropy": trial.suggest_float("target_entropy", -8.0, -1.0),
-        "action_scale": trial.suggest_categorical("action_scale", [0.2, 0.4, 0.6, 1.0]),
-        "reward_scale": trial.suggest_categorical("reward_scale", [1.0, 10.0, 30.0]),
-        "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
-        "policy_kwargs.net_arch": [width, width],
-        **_training_choices(trial),
-    }
-
-
-#: The sampled hyperparameters of each algorithm, as ``agents.train`` override keys.
-SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space}
-
-
-class _SpaceCheck:
-    """A stand-in for an Optuna trial that returns given values and notes those the search
-    space does not offer."""
-
-    def __init__(self, params: dict[str, Any]):
-        self.params, self.problems = params, []
-
-    def suggest_categorical(self, name, choices):
-        if self.params[name] not in choices:
-            self.problems.append(
-                f"{name} must be one of {tuple(choices)}, got {self.params[name]!r}"
-            )
-        return self.params[name]
-
-    def suggest_float(self, name, low, high, log=False):
-        if not low <= self.params[name] <= high:
-            self.problems.append(f"{name} must be in [{low}, {high}], got {self.params[name]!r}")
-        return self.params[name]
-
-
-def _learning_rate(value) -> float:
-    """A YAML learning rate as the search space samples it: ``lin_<x>`` is ``x``."""
-    if isinstance(value, str) and value.startswith("lin_"):
-        return float(value[4:])
-    return float(value)
-
-
-def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
-    """The search-space parameters of a YAML entry (the inverse of :data:`SEARCH_SPACES`), so
-    that a study can start from the entry's own values (``--enqueue-defaults``).
-
-    Raises ``ValueError`` if the entry lies outside the search space: a value the space does
-    not offer, or a randomization other than both masses by the same range.
-    """
-    choice(algo, "algo", ALGOS)
-    policy_kwargs = entry.get("policy_kwargs") or {}
-    randomize = dict(entry.get("randomize") or {})
-    r = randomize.get("sphere_mass", 0.0)
-    if randomize and randomize != {"sphere_mass": r, "pendulum_mass": r}:
-        raise ValueError(f"randomize must be both masses by one range, got {randomize!r}")
-    params: dict[str, Any] = {
-        "learning_rate": _learning_rate(entry["learning_rate"]),
-        "gamma_horizon": entry["gamma_horizon"],
-        "randomize_range": r,
-        "squared_error_weight": entry.get("squared_error_weight", 0.0),
-    }
-    if algo == "ppo":
-        for key in ("n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range"):
-            params[key] = entry[key]
-        params["log_std_init"] = policy_kwargs["log_std_init"]
-    else:
-        width, *rest = policy_kwargs["net_arch"]
-        if rest != [width]:
-            raise ValueError(f"net_arch must be two equal layers, got {policy_kwargs['net_arch']}")
-        params["net_width"] = width
-        for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
-            params[key] = entry[key]
-        params["reward_scale"] = entry.get("reward_scale", 1.0)
-    check = _SpaceCheck(params)
-    SEARCH_SPACES[algo](check)
-    if check.problems:
-        raise ValueError(check.problems[0])
-    return params
 
 
 @dataclass
@@ -228,22 +110,6 @@ class TuneArgs:
     best_file: str | None = field(
         default=None, metadata={"help": "best-parameter YAML (OUT/STUDY/best_ALGO.yml)"}
     )
-
-
-def _to_yaml_value(value: Any) -> str:
-    return json.dumps(value) if isinstance(value, list) else str(value)
-
-
-def _sampled_overrides(algo: str, trial) -> list[str]:
-    """The ``key=value`` overrides of the values ``trial`` samples from the search space."""
-    return [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[algo](trial).items()]
-
-
-def overrides_of(params: dict[str, Any], algo: str) -> list[str]:
-    """The ``key=value`` overrides of a trial's parameters (replays its search space)."""
-    import optuna
-
-    return _sampled_overrides(algo, optuna.trial.FixedTrial(params))
 
 
 def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 1.0, **kwargs):
@@ -360,7 +226,7 @@ def objective(args: TuneArgs, trial) -> float:
     import optuna
 
     out = Path(args.out) / args.study_name / f"trial_{trial.number:04d}"
-    train_args = _train_args(args, _sampled_overrides(args.algo, trial), out)
+    train_args = _train_args(args, sampled_overrides(args.algo, trial), out)
     _, own, _ = hyperparams_of(train_args)
     report = ReportEvaluation(trial, args.env, args.control_dt, action_scale(own))
     record = train(train_args, after_eval=report)

@@ -194,9 +194,7 @@ def check_tune_args(args: TuneArgs) -> None:
         raise ValueError(f"n_envs must be an integer >= 1, got {args.n_envs!r}")
     check_args(_train_args(args, [], Path(args.out)))  # env, period, fixed hyperparameters
     if args.enqueue_defaults:  # the entry must lie inside the search space
-        entry_params(
-            args.algo, apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
-        )
+        default_params(args)
 
 
 def _train_args(args: TuneArgs, overrides: list[str], out: Path) -> Args:
@@ -220,6 +218,13 @@ def fixed_overrides(args: TuneArgs) -> list[str]:
     """The user's fixed values (``--hyperparams``, ``--n-envs``), kept in the best file too."""
     n_envs = [f"n_envs={args.n_envs}"] if args.n_envs is not None else []
     return [*args.hyperparams, *n_envs]
+
+
+def default_params(args: TuneArgs) -> dict[str, Any]:
+    """The search-space parameters of the env's YAML entry with the user's fixed values, the
+    first trial of ``--enqueue-defaults``."""
+    entry = apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
+    return entry_params(args.algo, entry)
 
 
 def objective(args: TuneArgs, trial) -> float:
@@ -266,8 +271,7 @@ def run(args: TuneArgs) -> dict[str, Any]:
             ),
         )
         if args.enqueue_defaults and not study.trials:
-            defaults = apply_overrides(load_hyperparams(args.algo, args.env), fixed_overrides(args))
-            study.enqueue_trial(entry_params(args.algo, defaults))
+            study.enqueue_trial(default_params(args))
         study.set_user_attr("algo", args.algo)
         study.set_user_attr("env", args.env)
         study.set_user_attr("control_dt", args.control_dt)

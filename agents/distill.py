@@ -1,11 +1,13 @@
-"""Distillation of a policy with state into a memoryless MLP actor, by DAgger.
+"""Distillation of a policy with state into an MLP or an LSTM actor, by DAgger.
 
 DAgger (Ross, Gordon and Bagnell, 2011): the first round rolls the expert out; every later
 round rolls the current student out, and the expert labels every observation the student
 visits, with its own state carried along the student's trajectory. The student is refit on
-all labels so far. The actor has the shipped agents' format
-(:class:`agents.shipped.PretrainedPolicy`, PPO's clipped output), so that it loads with
-:func:`agents.load_pretrained` and fine-tunes with ``agents.train --init-from``.
+all labels so far. The actor has the shipped agents' format, so that it loads with
+:func:`agents.load_pretrained`: a memoryless MLP (:class:`agents.actors.PretrainedPolicy`,
+PPO's clipped output, which fine-tunes with ``agents.train --init-from``), or an LSTM actor
+in sb3-contrib RecurrentPPO's layout (:class:`agents.recurrent.RecurrentPolicy`), fit on
+whole episodes so that it can learn what the expert keeps in its state.
 
 The expert is any object with Stable-Baselines3's recurrent ``predict(observation, state,
 episode_start)``; the library does not depend on which.
@@ -24,9 +26,10 @@ import torch
 
 import sphere_env  # noqa: F401  (registers the ids)
 
+from .recurrent import fit_recurrent_actor
 from .shipped import FORMAT_VERSION, PretrainedPolicy, build_actor
 
-__all__ = ["DaggerConfig", "collect", "dagger", "fit_actor"]
+__all__ = ["DaggerConfig", "collect", "dagger", "fit_actor", "replay"]
 
 
 @dataclass
@@ -40,6 +43,8 @@ class DaggerConfig:
     episodes: int = 32  # per task and round
     first_seed: int = 10_000  # env reset seeds first_seed, first_seed + 1, ...: not 0-9
     hidden: Sequence[int] = (64, 64)
+    lstm_hidden: int = 0  # > 0: an LSTM actor of this width (agents.recurrent), 0: an MLP
+    sequence_batch: int = 16  # episodes per gradient step of an LSTM actor
     epochs: int = 60
     batch_size: int = 512
     learning_rate: float = 1e-3
@@ -47,10 +52,12 @@ class DaggerConfig:
     env_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for name in ("rounds", "episodes", "epochs", "batch_size"):
+        for name in ("rounds", "episodes", "epochs", "batch_size", "sequence_batch"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not isinstance(self.lstm_hidden, int) or self.lstm_hidden < 0:
+            raise ValueError(f"lstm_hidden must be an integer >= 0, got {self.lstm_hidden!r}")
         if not self.learning_rate > 0.0:
             raise ValueError(f"learning_rate must be in (0, inf), got {self.learning_rate!r}")
 
@@ -62,11 +69,12 @@ def collect(
     expert,
     expert_view: Callable[[np.ndarray], np.ndarray],
     student: PretrainedPolicy | None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(observations, expert actions)`` of one episode per seed, all at once.
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(observations, expert actions)`` of one episode per seed, run side by side.
 
-    The student acts (the expert when ``student`` is None); the expert sees
-    ``expert_view(observation)`` and labels every step.
+    The student acts (the expert when ``student`` is None), its state carried along when it has
+    memory; the expert sees ``expert_view(observation)`` and labels every step. Each episode
+    ends at its own end: the steps of an env reset after it are not kept.
     """
     options = {} if isinstance(task, str) else {"trajectory": task}
     name = task if isinstance(task, str) else "step"
@@ -78,45 +86,61 @@ def collect(
         **config.env_kwargs,
     )
     obs, _ = env.reset(seed=[int(s) for s in seeds], options=options)
-    state, start = None, np.ones(len(seeds), dtype=bool)
-    observations, labels = [], []
+    state, student_state = None, None
+    start = np.ones(len(seeds), dtype=bool)
+    observations, labels, running = [], [], []
     done = np.zeros(len(seeds), dtype=bool)
     while not done.all():
         label, state = expert.predict(expert_view(obs), state, start)
-        start[:] = False
         observations.append(obs.copy())
         labels.append(np.asarray(label, dtype=np.float32))
-        action = label if student is None else student.predict(obs)[0]
+        running.append(~done)
+        action = label
+        if student is not None:
+            action, student_state = student.predict(obs, student_state, start)
+        start = np.zeros(len(seeds), dtype=bool)
         obs, _, terminated, truncated, _ = env.step(action)
         done |= terminated | truncated
     env.close()
-    return np.concatenate(observations), np.concatenate(labels)
+    observations, labels, running = (np.stack(a, axis=1) for a in (observations, labels, running))
+    return [(o[keep], a[keep]) for o, a, keep in zip(observations, labels, running, strict=True)]
 
 
 def fit_actor(
-    observations: np.ndarray, labels: np.ndarray, config: DaggerConfig, norm: dict
+    episodes: list[tuple[np.ndarray, np.ndarray]], config: DaggerConfig, norm: dict
 ) -> PretrainedPolicy:
-    """A fresh actor fit to ``labels`` by mean squared error on the observations as it
-    normalizes them (``norm``: frozen VecNormalize statistics)."""
+    """A fresh actor fit to the expert's labels of ``episodes`` by mean squared error on the
+    observations as it normalizes them (``norm``: frozen VecNormalize statistics): an MLP on
+    single steps, or with ``config.lstm_hidden`` an LSTM actor on whole episodes."""
+    obs_dim, act_dim = episodes[0][0].shape[1], episodes[0][1].shape[1]
+    metadata = {
+        "format": FORMAT_VERSION,
+        "algo": "recurrent_ppo" if config.lstm_hidden else "ppo",
+        "env_id": config.env_id,
+        "control_dt": config.control_dt,
+        "obs_dim": int(obs_dim),
+        "act_dim": int(act_dim),
+        "hidden": list(config.hidden),
+        "activation": "tanh",
+        "squash": "clip",
+        "obs_norm": norm,
+    }
+    if config.lstm_hidden:
+        metadata["lstm_hidden"] = config.lstm_hidden
+        return fit_recurrent_actor(
+            episodes,
+            metadata,
+            config.epochs,
+            config.sequence_batch,
+            config.learning_rate,
+            config.seed,
+        )
     torch.manual_seed(config.seed)
-    actor = build_actor(observations.shape[1], list(config.hidden), labels.shape[1], "tanh")
-    student = PretrainedPolicy(
-        actor,
-        {
-            "format": FORMAT_VERSION,
-            "algo": "ppo",
-            "env_id": config.env_id,
-            "control_dt": config.control_dt,
-            "obs_dim": int(observations.shape[1]),
-            "act_dim": int(labels.shape[1]),
-            "hidden": list(config.hidden),
-            "activation": "tanh",
-            "squash": "clip",
-            "obs_norm": norm,
-        },
-    )
+    actor = build_actor(obs_dim, list(config.hidden), act_dim, "tanh")
+    student = PretrainedPolicy(actor, metadata)
+    observations = np.concatenate([obs for obs, _ in episodes])
     x = torch.as_tensor(student.normalize(observations), dtype=torch.float32)
-    y = torch.as_tensor(labels, dtype=torch.float32)
+    y = torch.as_tensor(np.concatenate([act for _, act in episodes]), dtype=torch.float32)
     optimizer = torch.optim.Adam(actor.parameters(), lr=config.learning_rate)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, config.epochs)
     generator = torch.Generator().manual_seed(config.seed)
@@ -131,6 +155,20 @@ def fit_actor(
     return student
 
 
+def replay(student: PretrainedPolicy, episodes: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """The student's actions on the recorded observations of ``episodes``, each from its start
+    (its state carried along when it has memory), concatenated."""
+    length = max(len(obs) for obs, _ in episodes)
+    padded = np.stack([np.pad(o, ((0, length - len(o)), (0, 0)), "edge") for o, _ in episodes])
+    state, start, actions = None, np.ones(len(episodes), dtype=bool), []
+    for t in range(length):
+        action, state = student.predict(padded[:, t], state, start)
+        start = np.zeros(len(episodes), dtype=bool)
+        actions.append(action)
+    actions = np.stack(actions, axis=1)
+    return np.concatenate([a[: len(obs)] for a, (obs, _) in zip(actions, episodes, strict=True)])
+
+
 def dagger(
     config: DaggerConfig,
     expert,
@@ -140,29 +178,27 @@ def dagger(
     """Run DAgger; the student of the last round, and one record per round."""
     begin = time.perf_counter()
     seed = config.first_seed
-    data_obs, data_act, history = [], [], []
+    episodes, history = [], []
     student, norm = None, None
     for round_index in range(config.rounds):
         for task in config.tasks:
             seeds = range(seed, seed + config.episodes)
             seed += config.episodes
-            obs, act = collect(config, task, seeds, expert, expert_view, student)
-            data_obs.append(obs)
-            data_act.append(act)
-        observations, labels = np.concatenate(data_obs), np.concatenate(data_act)
+            episodes += collect(config, task, seeds, expert, expert_view, student)
         if norm is None:  # frozen after the expert's round, as a trained agent's VecNormalize
+            observations = np.concatenate([obs for obs, _ in episodes])
             norm = {
                 "mean": observations.mean(axis=0).tolist(),
                 "var": observations.var(axis=0).tolist(),
                 "epsilon": 1e-8,
                 "clip_obs": 10.0,
             }
-        student = fit_actor(observations, labels, config, norm)
-        fit = student.predict(observations)[0]
+        student = fit_actor(episodes, config, norm)
+        labels = np.concatenate([act for _, act in episodes])
         record = {
             "round": round_index,
-            "samples": int(len(observations)),
-            "label_rms": float(np.sqrt(np.mean((fit - labels) ** 2))),
+            "samples": int(len(labels)),
+            "label_rms": float(np.sqrt(np.mean((replay(student, episodes) - labels) ** 2))),
             "next_seed": seed,
             "wall_time_s": round(time.perf_counter() - begin, 1),
         }

@@ -18,14 +18,15 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
 from . import algos
+from .actors import PretrainedPolicy, build_actor
 from .hyperparameters import action_scale
+from .recurrent import RecurrentActor, RecurrentPolicy
 
 __all__ = [
     "PRETRAINED_DIR",
@@ -48,88 +49,6 @@ PRETRAINED_DIR = Path(__file__).with_name("pretrained")
 #: Agents of other training seeds, same hyperparameters: ``SEEDS_DIR/seed<N>/<stem>.pt``.
 SEEDS_DIR = PRETRAINED_DIR / "seeds"
 FORMAT_VERSION = 1
-
-
-def build_actor(obs_dim: int, hidden: list[int], act_dim: int, activation: str) -> nn.Sequential:
-    """``Linear, act, ..., Linear`` with the given hidden sizes."""
-    act = algos.activation(activation)
-    layers: list[nn.Module] = []
-    size = obs_dim
-    for width in hidden:
-        layers += [nn.Linear(size, width), act()]
-        size = width
-    layers.append(nn.Linear(size, act_dim))
-    return nn.Sequential(*layers)
-
-
-class PretrainedPolicy:
-    """A deterministic actor with SB3-style ``predict``.
-
-    Parameters
-    ----------
-    actor : torch.nn.Sequential
-        Maps normalized observations to pre-squash actions.
-    metadata : dict
-        The JSON metadata (``algo``, ``env_id``, ``control_dt``, ``squash``, ``obs_norm``, ...).
-    """
-
-    def __init__(self, actor: nn.Sequential, metadata: dict[str, Any]):
-        self.actor = actor.eval()
-        self.metadata = metadata
-        self.algo = metadata["algo"]
-        self.env_id = metadata["env_id"]
-        self.control_dt = float(metadata["control_dt"])
-        if metadata["squash"] not in ("clip", "tanh"):
-            raise ValueError(f"squash must be 'clip' or 'tanh', got {metadata['squash']!r}")
-        self.squash = metadata["squash"]
-        norm = metadata.get("obs_norm")
-        if norm is None:
-            self._mean = self._scale = None
-        else:
-            self._mean = np.asarray(norm["mean"], dtype=np.float64)
-            self._scale = np.sqrt(np.asarray(norm["var"], dtype=np.float64) + norm["epsilon"])
-            self._clip = float(norm["clip_obs"])
-        self.obs_dim = int(metadata["obs_dim"])
-        # agents trained with agents.train's action_scale act in [-scale, scale] (default 1)
-        self.action_scale = float(metadata.get("action_scale", 1.0))
-
-    def __repr__(self) -> str:
-        return (
-            f"PretrainedPolicy(algo={self.algo!r}, env_id={self.env_id!r}, "
-            f"control_dt={self.control_dt})"
-        )
-
-    def normalize(self, observation: np.ndarray) -> np.ndarray:
-        """Observation as the network sees it (VecNormalize's transform, frozen)."""
-        obs = np.asarray(observation, dtype=np.float32)
-        if self._mean is None:
-            return obs
-        return np.clip((obs - self._mean) / self._scale, -self._clip, self._clip)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """Action for one observation ``(obs_dim,)`` or a batch ``(n, obs_dim)``.
-
-        Returns ``(action, None)`` like SB3. Shipped agents are deterministic:
-        ``deterministic=False`` raises ``ValueError``.
-        """
-        if not deterministic:
-            raise ValueError("deterministic must be True: shipped agents keep only the mean action")
-        obs = np.asarray(observation)
-        single = obs.ndim == 1
-        if obs.shape[-1:] != (self.obs_dim,) or obs.ndim not in (1, 2):
-            raise ValueError(
-                f"observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
-                f"got {obs.shape}"
-            )
-        batch = self.normalize(obs.reshape(-1, self.obs_dim))
-        with torch.no_grad():
-            out = self.actor(torch.as_tensor(batch, dtype=torch.float32)).numpy()
-        action = np.tanh(out) if self.squash == "tanh" else np.clip(out, -1.0, 1.0)
-        if self.action_scale != 1.0:
-            action = self.action_scale * action
-        return (action[0] if single else action), None
-
-    __call__ = predict
 
 
 # -- conversion from SB3 -------------------------------------------------------------------
@@ -203,14 +122,23 @@ def export_policy(policy: PretrainedPolicy, directory: str | Path) -> Path:
 
 
 def load_policy(path: str | Path) -> PretrainedPolicy:
-    """Load ``<stem>.pt`` with ``<stem>.json`` beside it (weights only, no unpickling)."""
+    """Load ``<stem>.pt`` with ``<stem>.json`` beside it (weights only, no unpickling).
+
+    An actor with ``lstm_hidden`` in its metadata loads as
+    :class:`agents.recurrent.RecurrentPolicy`."""
     path = Path(path)
     meta = json.loads(path.with_suffix(".json").read_text())
     if meta.get("format") != FORMAT_VERSION:
         raise ValueError(f"format must be {FORMAT_VERSION}, got {meta.get('format')!r} in {path}")
-    actor = build_actor(meta["obs_dim"], meta["hidden"], meta["act_dim"], meta["activation"])
+    if "lstm_hidden" in meta:  # an actor with memory (agents.recurrent)
+        sizes = (meta["obs_dim"], meta["lstm_hidden"], meta["hidden"], meta["act_dim"])
+        actor = RecurrentActor(*sizes, meta["activation"])
+        cls = RecurrentPolicy
+    else:
+        actor = build_actor(meta["obs_dim"], meta["hidden"], meta["act_dim"], meta["activation"])
+        cls = PretrainedPolicy
     actor.load_state_dict(torch.load(path.with_suffix(".pt"), weights_only=True))
-    return PretrainedPolicy(actor, meta)
+    return cls(actor, meta)
 
 
 def available(directory: str | Path | None = None) -> list[tuple[str, str, float]]:
@@ -350,9 +278,11 @@ def paper_circle_rms(policy: PretrainedPolicy, env_id: str | None = None) -> dic
     env = gym.make(env_id or policy.env_id, task=PAPER_CIRCLE, control_dt=policy.control_dt)
     obs, info = env.reset(seed=0)
     errors = [info["tracking_error"]]
-    done = False
+    done, state, start = False, None, True
     while not done:
-        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        action, state = policy.predict(obs, state, np.array([start]))
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
         errors.append(info["tracking_error"])
         done = terminated or truncated
     err = np.asarray(errors)

@@ -24,6 +24,7 @@ from baselines.catalog import CONTROLLERS, make_controller
 from sphere_env.params import SphereParams, as_params
 
 __all__ = [
+    "AGENT_ALGO",
     "AGENT_ENV",
     "CLASSICAL",
     "LEARNED",
@@ -40,6 +41,8 @@ TEST_TUNED = ("LQR-circle",)
 LEARNED = ("PPO", "SAC", "PPO-3D", "PPO-3D-tilt")
 #: The one env each 3D-only agent drives.
 AGENT_ENV = {"PPO-3D": "SphereRoll3D-v1", "PPO-3D-tilt": "SphereRoll3D-v2"}
+#: The shipped files' algorithm name of each 3D-only agent (``load_pretrained``'s ``algo``).
+AGENT_ALGO = {"PPO-3D": "ppo", "PPO-3D-tilt": "ppo"}
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.
 MPC_MIN_DT = 0.01
@@ -103,6 +106,6 @@ def make_policy(
     if name in AGENT_ENV:  # trained on the 3D robot: only on its env
         if env_id != AGENT_ENV[name]:
             return None
-        return find_pretrained("ppo", env_id, control_dt, pretrained_dir)
+        return find_pretrained(AGENT_ALGO[name], env_id, control_dt, pretrained_dir)
     agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
     return find_pretrained(name.lower(), agent_env, control_dt, pretrained_dir)

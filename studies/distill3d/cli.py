@@ -1,7 +1,9 @@
 """Command line of the distillation: DAgger from :class:`baselines.PathFollower3D`.
 
 The follower sees SphereRoll-v1's 14 observation entries and integrates the axle tilt; the
-student sees SphereRoll3D-v2's 15, the tilt included, and keeps no state. It is trained on
+student sees SphereRoll3D-v2's 15, the tilt included: an MLP that keeps no state, or with
+``--lstm`` an LSTM actor (``recurrent_ppo_*`` files) that can learn what the follower keeps in
+its own (its roll-away mode on steps). It is trained on
 random steps (twice as many), lines and circles from env reset seeds 10000 on, never on the
 evaluation seeds 0-9 or the paper's circle.
 """
@@ -41,6 +43,13 @@ def main(argv=None) -> int:
     parser.add_argument("--rounds", type=int, default=6, help="DAgger rounds (the first: expert)")
     parser.add_argument("--episodes", type=int, default=32, help="episodes per task and round")
     parser.add_argument("--hidden", type=int, nargs="+", default=[64, 64], help="layer widths")
+    parser.add_argument(
+        "--lstm", type=int, default=0, help="LSTM width of a student with memory (0: an MLP)"
+    )
+    parser.add_argument(
+        "--sequence-batch", type=int, default=16, help="episodes per gradient step of an LSTM"
+    )
+    parser.add_argument("--learning-rate", type=float, default=1e-3, help="Adam's step size")
     parser.add_argument("--epochs", type=int, default=60, help="epochs of each refit")
     parser.add_argument("--seed", type=int, default=0, help="seed of the network's fit")
     ns = parser.parse_args(argv)
@@ -52,6 +61,9 @@ def main(argv=None) -> int:
             rounds=ns.rounds,
             episodes=ns.episodes,
             hidden=ns.hidden,
+            lstm_hidden=ns.lstm,
+            sequence_batch=ns.sequence_batch,
+            learning_rate=ns.learning_rate,
             epochs=ns.epochs,
             seed=ns.seed,
         )

@@ -1,6 +1,7 @@
 """Reinforcement-learning agents for SphereRoll: training and shipped agents.
 
-- ``python -m agents.train``: train PPO or SAC (stable-baselines3), see :mod:`agents.train`;
+- ``python -m agents.train``: train PPO or SAC (stable-baselines3), or RecurrentPPO
+  (sb3-contrib), see :mod:`agents.train`;
 - :func:`load_pretrained`: the shipped agents, deterministic policies with SB3-style
   ``predict``, stored as torch weights and JSON (no unpickling).
 

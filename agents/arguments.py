@@ -31,7 +31,7 @@ __all__ = [
 class Args:
     """Command-line arguments of ``python -m agents.train``."""
 
-    algo: str = field(metadata={"help": "ppo or sac"})
+    algo: str = field(metadata={"help": "ppo, sac or recurrent_ppo (sb3-contrib)"})
     env: str = field(default="SphereRoll-v1", metadata={"help": "env id"})
     task: str = field(default="mixed", metadata={"help": f"one of {TRAIN_TASKS}"})
     control_dt: float = field(default=0.1, metadata={"help": "control period, s"})
@@ -98,8 +98,10 @@ def check_args(args: Args) -> None:
     if args.critic_warmup < 0:
         raise ValueError(f"critic_warmup must be >= 0, got {args.critic_warmup!r}")
     if args.init_from is not None:
-        if args.algo != "ppo":
-            raise ValueError(f"init_from works with algo='ppo' only, got algo={args.algo!r}")
+        if args.algo not in ("ppo", "recurrent_ppo"):
+            raise ValueError(
+                f"init_from works with algo 'ppo' or 'recurrent_ppo' only, got algo={args.algo!r}"
+            )
         if not Path(args.init_from).is_file():
             raise ValueError(
                 f"init_from must be a shipped agent's .pt file, got {args.init_from!r}"

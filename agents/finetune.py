@@ -1,4 +1,6 @@
-"""Fine-tuning a shipped PPO agent (``agents.train --init-from AGENT.pt --critic-warmup N``)."""
+"""Fine-tuning a shipped PPO or LSTM agent (``agents.train --init-from AGENT.pt
+--critic-warmup N``): a ``ppo`` agent into PPO, a ``recurrent_ppo`` agent (its LSTM too) into
+sb3-contrib's RecurrentPPO."""
 
 from __future__ import annotations
 
@@ -13,17 +15,28 @@ __all__ = ["CriticWarmup", "init_from_agent"]
 
 
 def init_from_agent(model, env: VecEnv, path: str) -> None:
-    """Copy a shipped PPO agent's actor into ``model`` and its observation statistics into
+    """Copy a shipped agent's actor into ``model`` and its observation statistics into
     ``env``'s VecNormalize, frozen, for fine-tuning (the critic and the action noise start
     afresh): before the first update the model acts exactly as the agent.
     """
     from .shipped import load_policy  # torch weights and metadata
 
     agent = load_policy(Path(path))
-    if agent.algo != "ppo":
-        raise ValueError(f"init_from must be a PPO agent, got a {agent.algo} agent ({path})")
-    sources = [m for m in agent.actor if isinstance(m, torch.nn.Linear)]
+    recurrent = hasattr(model.policy, "lstm_actor")
+    wanted = "recurrent_ppo" if recurrent else "ppo"
+    if agent.algo != wanted:
+        raise ValueError(f"init_from must be a {wanted} agent, got a {agent.algo} agent ({path})")
+    head = agent.actor.head if recurrent else agent.actor
+    sources = [m for m in head if isinstance(m, torch.nn.Linear)]
     policy = model.policy
+    if recurrent:
+        if policy.lstm_actor.num_layers != 1 or policy.lstm_actor.hidden_size != agent.lstm_hidden:
+            raise ValueError(
+                f"init_from's LSTM has one layer of {agent.lstm_hidden}, the model's "
+                f"{policy.lstm_actor.num_layers} of {policy.lstm_actor.hidden_size}: use the same "
+                "lstm_hidden_size and n_lstm_layers=1"
+            )
+        policy.lstm_actor.load_state_dict(agent.actor.lstm.state_dict())
     targets = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
     targets.append(policy.action_net)
     shapes = [tuple(m.weight.shape) for m in sources]
@@ -48,7 +61,7 @@ def init_from_agent(model, env: VecEnv, path: str) -> None:
 
 
 class CriticWarmup(BaseCallback):
-    """Train only PPO's critic for the first ``steps`` env steps (the actor's grads are off),
+    """Train only the critic for the first ``steps`` env steps (the actor's grads are off),
     so that a copied actor is not moved by the advantages of an untrained critic.
     """
 
@@ -58,6 +71,8 @@ class CriticWarmup(BaseCallback):
 
     def _actor_parameters(self):
         policy = self.model.policy
+        if hasattr(policy, "lstm_actor"):  # RecurrentPPO
+            yield from policy.lstm_actor.parameters()
         yield from policy.mlp_extractor.policy_net.parameters()
         yield from policy.action_net.parameters()
         yield policy.log_std

@@ -8,8 +8,6 @@ from typing import Any
 
 from sphere_env.checks import choice
 
-from .algos import ALGOS
-
 __all__ = [
     "RANDOMIZE_RANGES",
     "SEARCH_SPACES",
@@ -109,7 +107,7 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
     Raises ``ValueError`` if the entry lies outside the search space: a value the space does
     not offer, or a randomization other than both masses by the same range.
     """
-    choice(algo, "algo", ALGOS)
+    choice(algo, "algo", tuple(SEARCH_SPACES))
     policy_kwargs = entry.get("policy_kwargs") or {}
     randomize = dict(entry.get("randomize") or {})
     r = randomize.get("sphere_mass", 0.0)

@@ -53,14 +53,25 @@ FORMAT_VERSION = 1
 
 # -- conversion from SB3 -------------------------------------------------------------------
 def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
-    """The deterministic actor of an SB3 PPO or SAC ``model`` as a :class:`PretrainedPolicy`.
+    """The deterministic actor of an SB3 PPO or SAC ``model`` as a :class:`PretrainedPolicy`,
+    of an sb3-contrib RecurrentPPO as a :class:`agents.recurrent.RecurrentPolicy`.
 
     ``vec_normalize`` is the ``VecNormalize`` whose observation statistics the model was trained
     with (or None). Extra ``metadata`` (``env_id``, ``control_dt``, ...) is stored as given.
     """
     from stable_baselines3 import PPO, SAC
 
-    if isinstance(model, PPO):
+    lstm = getattr(model.policy, "lstm_actor", None)  # sb3-contrib's RecurrentPPO
+    if lstm is not None:
+        if lstm.num_layers != 1:
+            raise ValueError(
+                f"model's LSTM must have one layer to be exported, got {lstm.num_layers}"
+            )
+        algo = "recurrent_ppo"
+        body = model.policy.mlp_extractor.policy_net
+        head = model.policy.action_net
+        activation = algos.activation_name(model.policy.activation_fn)
+    elif isinstance(model, PPO):
         algo = "ppo"
         body = model.policy.mlp_extractor.policy_net
         head = model.policy.action_net
@@ -73,12 +84,20 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         if model.actor.use_sde:
             raise ValueError("model must be trained with use_sde=False to be exported")
     else:
-        raise ValueError(f"model must be a stable-baselines3 PPO or SAC, got {type(model)!r}")
+        raise ValueError(
+            f"model must be a stable-baselines3 PPO or SAC or a RecurrentPPO, got {type(model)!r}"
+        )
     linears = [m for m in body if isinstance(m, nn.Linear)] + [head]
-    obs_dim = linears[0].in_features
     hidden = [m.out_features for m in linears[:-1]]
-    actor = build_actor(obs_dim, hidden, head.out_features, activation)
-    targets = [m for m in actor if isinstance(m, nn.Linear)]
+    if lstm is not None:
+        obs_dim = lstm.input_size
+        actor = RecurrentActor(obs_dim, lstm.hidden_size, hidden, head.out_features, activation)
+        actor.lstm.load_state_dict(lstm.state_dict())
+        targets = [m for m in actor.head if isinstance(m, nn.Linear)]
+    else:
+        obs_dim = linears[0].in_features
+        actor = build_actor(obs_dim, hidden, head.out_features, activation)
+        targets = [m for m in actor if isinstance(m, nn.Linear)]
     with torch.no_grad():
         for src, dst in zip(linears, targets, strict=True):
             dst.weight.copy_(src.weight)
@@ -104,6 +123,9 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         "obs_norm": obs_norm,
         **metadata,
     }
+    if lstm is not None:
+        meta["lstm_hidden"] = lstm.hidden_size
+        return RecurrentPolicy(actor, meta)
     return PretrainedPolicy(actor, meta)
 
 

@@ -93,9 +93,14 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
 
 def whole_batches(total: int, n_envs: int, algo: str, kwargs: dict[str, Any]) -> int:
     """``total`` rounded up to what the algorithm collects at once (PPO: whole rollouts of
-    ``n_steps * n_envs`` steps, SB3's default ``n_steps`` 2048; SAC: one step of every env), so
-    the run, its progress bar and its record agree. Says so when it rounds."""
-    batch = int(kwargs.get("n_steps", 2048)) * n_envs if algo == "ppo" else n_envs
+    ``n_steps * n_envs`` steps, SB3's default ``n_steps`` 2048, RecurrentPPO's 128; SAC: one
+    step of every env), so the run, its progress bar and its record agree. Says so when it
+    rounds."""
+    default_rollout = {"ppo": 2048, "recurrent_ppo": 128}
+    if algo in default_rollout:
+        batch = int(kwargs.get("n_steps", default_rollout[algo])) * n_envs
+    else:
+        batch = n_envs
     rounded = -(-total // batch) * batch
     if rounded != total:
         print(

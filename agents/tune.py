@@ -56,7 +56,6 @@ from stable_baselines3.common.callbacks import BaseCallback
 from sphere_env.checks import choice
 
 from . import cli
-from .algos import ALGOS
 from .hyperparameters import action_scale, apply_overrides, load_hyperparams
 from .search_space import SEARCH_SPACES, entry_params, overrides_of, sampled_overrides
 from .storage import check_storage, creation_lock, make_storage
@@ -78,7 +77,7 @@ __all__ = [
 class TuneArgs:
     """Command-line arguments of ``python -m agents.tune``."""
 
-    algo: str = field(metadata={"help": f"one of {ALGOS}"})
+    algo: str = field(metadata={"help": f"one of {tuple(SEARCH_SPACES)}"})
     env: str = field(
         default="SphereRoll-v1", metadata={"help": "env id (an entry of the algorithm's YAML file)"}
     )
@@ -182,7 +181,7 @@ class ReportEvaluation(BaseCallback):
 
 def check_tune_args(args: TuneArgs) -> None:
     """Raise ``ValueError`` naming the first bad argument (before any study or run exists)."""
-    choice(args.algo, "algo", ALGOS)
+    choice(args.algo, "algo", tuple(SEARCH_SPACES))
     if args.trials < 0:
         raise ValueError(f"trials must be an integer >= 0, got {args.trials!r}")
     if args.eval_freq is not None and not 0 < args.eval_freq <= args.timesteps:

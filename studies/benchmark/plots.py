@@ -20,7 +20,7 @@ from .config import Config
 POLICY_COLORS = dict(
     zip(
         POLICIES,
-        ("C0", "C1", "C2", "C3", "C6", "C7", "C9", "y", "C4", "C5", "m", "C8"),
+        ("C0", "C1", "C2", "C3", "C6", "C7", "C9", "y", "C4", "C5", "m", "C8", "c"),
         strict=True,
     )
 )

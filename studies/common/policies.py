@@ -9,7 +9,9 @@
   drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1;
 - ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1, on that env only;
 - ``PPO-3D-tilt``: the agent of SphereRoll3D-v2 (the axle tilt observed; distilled from the
-  3D follower, then fine-tuned with PPO), on that env only.
+  3D follower, then fine-tuned with PPO), on that env only;
+- ``RPPO-3D-tilt``: the LSTM agent of SphereRoll3D-v2 (distilled from the 3D follower with
+  memory, then fine-tuned with sb3-contrib's RecurrentPPO), on that env only.
 
 The agents know only the paper's robot: with other ``params`` they have no version.
 """
@@ -38,11 +40,15 @@ __all__ = [
 CLASSICAL = CONTROLLERS
 #: Tuned on a test task (the paper circle): shown, never the classical reference.
 TEST_TUNED = ("LQR-circle",)
-LEARNED = ("PPO", "SAC", "PPO-3D", "PPO-3D-tilt")
+LEARNED = ("PPO", "SAC", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
 #: The one env each 3D-only agent drives.
-AGENT_ENV = {"PPO-3D": "SphereRoll3D-v1", "PPO-3D-tilt": "SphereRoll3D-v2"}
+AGENT_ENV = {
+    "PPO-3D": "SphereRoll3D-v1",
+    "PPO-3D-tilt": "SphereRoll3D-v2",
+    "RPPO-3D-tilt": "SphereRoll3D-v2",
+}
 #: The shipped files' algorithm name of each 3D-only agent (``load_pretrained``'s ``algo``).
-AGENT_ALGO = {"PPO-3D": "ppo", "PPO-3D-tilt": "ppo"}
+AGENT_ALGO = {"PPO-3D": "ppo", "PPO-3D-tilt": "ppo", "RPPO-3D-tilt": "recurrent_ppo"}
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.
 MPC_MIN_DT = 0.01

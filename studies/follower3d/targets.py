@@ -43,9 +43,9 @@ from ..common.policies import AGENT_ENV, make_policy
 
 ENV_ID = "SphereRoll3D-v1"
 #: Follower3D, the heading-frame LQR, the PPO agent of SphereRoll-v1 as it is, the PPO agent
-#: fine-tuned on SphereRoll3D-v1, the agent of SphereRoll3D-v2 (which observes the axle tilt;
-#: the same robot, run on that env).
-POLICIES = ("Follower3D", "LQR", "PPO", "PPO-3D", "PPO-3D-tilt")
+#: fine-tuned on SphereRoll3D-v1, the agents of SphereRoll3D-v2 (which observes the axle tilt;
+#: the same robot, run on that env): an MLP and an LSTM.
+POLICIES = ("Follower3D", "LQR", "PPO", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
 TASKS = ("step", "line", "circle", "paper_circle")
 #: Robots besides the paper's: (name, SphereParams fields).
 ROBOTS = {
@@ -306,8 +306,8 @@ def main(argv=None) -> int:
         "Episodes meeting every target (step within 5 cm at the end / path within 5 cm RMS "
         "after 3 s, or 1.2x its car-model optimum where that is above 5 cm; axle tilt < 60 "
         "deg, slip < 1e-3 m/s, MuJoCo stable), seeds 0-9; paper circle RMS (* = a target "
-        "missed). PPO-3D-tilt runs on SphereRoll3D-v2, the same robot with the axle tilt "
-        "observed.\n\n" + table + "\n"
+        "missed). PPO-3D-tilt and RPPO-3D-tilt (an LSTM) run on SphereRoll3D-v2, the same "
+        "robot with the axle tilt observed.\n\n" + table + "\n"
     )
     if any(r["policy"] == "Follower3D" and r["robot"] == "paper's robot" for r in rows):
         (out / "optimum.md").write_text(

@@ -97,9 +97,14 @@ class PretrainedPolicy:
         batch, single = self.checked_batch(observation, deterministic)
         with torch.no_grad():
             out = self.actor(torch.as_tensor(batch, dtype=torch.float32)).numpy()
+        action = self.squashed(out)
+        return (action[0] if single else action), None
+
+    def squashed(self, out: np.ndarray) -> np.ndarray:
+        """The action of the actor's pre-squash output: clipped or ``tanh``, then scaled."""
         action = np.tanh(out) if self.squash == "tanh" else np.clip(out, -1.0, 1.0)
         if self.action_scale != 1.0:
             action = self.action_scale * action
-        return (action[0] if single else action), None
+        return action
 
     __call__ = predict

@@ -33,6 +33,12 @@ class RecurrentActor(nn.Module):
         self.lstm = nn.LSTM(obs_dim, lstm_hidden)
         self.head = build_actor(lstm_hidden, hidden, act_dim, activation)
 
+    @classmethod
+    def from_metadata(cls, meta: dict[str, Any]) -> RecurrentActor:
+        """A fresh actor of the sizes a recurrent agent's metadata names."""
+        sizes = (meta["obs_dim"], meta["lstm_hidden"], list(meta["hidden"]), meta["act_dim"])
+        return cls(*sizes, meta["activation"])
+
     def forward(self, sequence: torch.Tensor, state=None) -> tuple[torch.Tensor, tuple]:
         """Pre-clip actions of ``sequence`` (T, n, obs_dim) from ``state`` (zeros when None)."""
         latent, state = self.lstm(sequence, state)
@@ -90,9 +96,7 @@ class RecurrentPolicy(PretrainedPolicy):
                 torch.as_tensor(batch[None], dtype=torch.float32),
                 (torch.as_tensor(h), torch.as_tensor(c)),
             )
-        action = np.clip(out[0].numpy(), -1.0, 1.0)
-        if self.action_scale != 1.0:
-            action = self.action_scale * action
+        action = self.squashed(out[0].numpy())
         return (action[0] if single else action), (h_next.numpy(), c_next.numpy())
 
     __call__ = predict
@@ -111,13 +115,7 @@ def fit_recurrent_actor(
     policy's, ``lstm_hidden``, ``hidden`` and ``obs_norm`` included); ``batch_size`` counts
     episodes."""
     torch.manual_seed(seed)
-    actor = RecurrentActor(
-        metadata["obs_dim"],
-        metadata["lstm_hidden"],
-        list(metadata["hidden"]),
-        metadata["act_dim"],
-        metadata["activation"],
-    )
+    actor = RecurrentActor.from_metadata(metadata)
     policy = RecurrentPolicy(actor, metadata)
     length = max(len(obs) for obs, _ in episodes)
     x = np.zeros((length, len(episodes), metadata["obs_dim"]), dtype=np.float32)

@@ -153,8 +153,7 @@ def load_policy(path: str | Path) -> PretrainedPolicy:
     if meta.get("format") != FORMAT_VERSION:
         raise ValueError(f"format must be {FORMAT_VERSION}, got {meta.get('format')!r} in {path}")
     if "lstm_hidden" in meta:  # an actor with memory (agents.recurrent)
-        sizes = (meta["obs_dim"], meta["lstm_hidden"], meta["hidden"], meta["act_dim"])
-        actor = RecurrentActor(*sizes, meta["activation"])
+        actor = RecurrentActor.from_metadata(meta)
         cls = RecurrentPolicy
     else:
         actor = build_actor(meta["obs_dim"], meta["hidden"], meta["act_dim"], meta["activation"])

@@ -9,24 +9,27 @@ from sphere_env.checks import choice
 
 __all__ = ["ALGOS", "ACTIVATIONS", "SQUASH", "algorithm", "activation", "activation_name"]
 
-#: Algorithm names (stable-baselines3 classes, sb3-contrib's RecurrentPPO: see :func:`algorithm`).
-ALGOS = ("ppo", "sac", "recurrent_ppo")
+#: Algorithm names (stable-baselines3 classes, sb3-contrib's RecurrentPPO and TQC: see
+#: :func:`algorithm`).
+ALGOS = ("ppo", "sac", "recurrent_ppo", "tqc")
 #: How each algorithm turns the actor's output into an action in [-1, 1].
-SQUASH = {"ppo": "clip", "sac": "tanh", "recurrent_ppo": "clip"}
+SQUASH = {"ppo": "clip", "sac": "tanh", "recurrent_ppo": "clip", "tqc": "tanh"}
+#: The algorithms that sb3-contrib provides (the ``recurrent`` extra installs it).
+CONTRIB = {"recurrent_ppo": "RecurrentPPO", "tqc": "TQC"}
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 
 
 def algorithm(name: str):
     """The stable-baselines3 (or sb3-contrib) class of ``name``, imported on first use."""
     name = choice(name, "algo", ALGOS)
-    if name == "recurrent_ppo":
+    if name in CONTRIB:
         try:
-            from sb3_contrib import RecurrentPPO
+            import sb3_contrib
         except ImportError as exc:
             raise ValueError(
-                "algo 'recurrent_ppo' needs sb3-contrib: pip install -e '.[recurrent]'"
+                f"algo {name!r} needs sb3-contrib: pip install -e '.[recurrent]'"
             ) from exc
-        return RecurrentPPO
+        return getattr(sb3_contrib, CONTRIB[name])
     from stable_baselines3 import PPO, SAC
 
     return {"ppo": PPO, "sac": SAC}[name]

@@ -31,7 +31,9 @@ __all__ = [
 class Args:
     """Command-line arguments of ``python -m agents.train``."""
 
-    algo: str = field(metadata={"help": "ppo, sac or recurrent_ppo (sb3-contrib)"})
+    algo: str = field(
+        metadata={"help": "ppo, sac, recurrent_ppo or tqc (the last two: sb3-contrib)"}
+    )
     env: str = field(default="SphereRoll-v1", metadata={"help": "env id"})
     task: str = field(default="mixed", metadata={"help": f"one of {TRAIN_TASKS}"})
     control_dt: float = field(default=0.1, metadata={"help": "control period, s"})

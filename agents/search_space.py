@@ -69,8 +69,19 @@ def _sac_space(trial) -> dict[str, Any]:
     }
 
 
+def _tqc_space(trial) -> dict[str, Any]:
+    # SAC's space, and how many of each critic's 25 quantiles the target drops (its overestimation
+    # control; sb3-contrib's default is 2).
+    return {
+        **_sac_space(trial),
+        "top_quantiles_to_drop_per_net": trial.suggest_categorical(
+            "top_quantiles_to_drop_per_net", [0, 2, 5]
+        ),
+    }
+
+
 #: The sampled hyperparameters of each algorithm, as ``agents.train`` override keys.
-SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space}
+SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space, "tqc": _tqc_space}
 
 
 class _SpaceCheck:

@@ -53,8 +53,9 @@ FORMAT_VERSION = 1
 
 # -- conversion from SB3 -------------------------------------------------------------------
 def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
-    """The deterministic actor of an SB3 PPO or SAC ``model`` as a :class:`PretrainedPolicy`,
-    of an sb3-contrib RecurrentPPO as a :class:`agents.recurrent.RecurrentPolicy`.
+    """The deterministic actor of an SB3 PPO or SAC (or sb3-contrib TQC) ``model`` as a
+    :class:`PretrainedPolicy`, of an sb3-contrib RecurrentPPO as a
+    :class:`agents.recurrent.RecurrentPolicy`.
 
     ``vec_normalize`` is the ``VecNormalize`` whose observation statistics the model was trained
     with (or None). Extra ``metadata`` (``env_id``, ``control_dt``, ...) is stored as given.
@@ -76,8 +77,8 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         body = model.policy.mlp_extractor.policy_net
         head = model.policy.action_net
         activation = algos.activation_name(model.policy.activation_fn)
-    elif isinstance(model, SAC):
-        algo = "sac"
+    elif isinstance(model, SAC) or type(model).__name__ == "TQC":  # the same squashed actor
+        algo = "sac" if isinstance(model, SAC) else "tqc"
         body = model.actor.latent_pi
         head = model.actor.mu
         activation = algos.activation_name(model.actor.activation_fn)
@@ -85,7 +86,8 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
             raise ValueError("model must be trained with use_sde=False to be exported")
     else:
         raise ValueError(
-            f"model must be a stable-baselines3 PPO or SAC or a RecurrentPPO, got {type(model)!r}"
+            f"model must be a stable-baselines3 PPO or SAC or an sb3-contrib RecurrentPPO or TQC, "
+            f"got {type(model)!r}"
         )
     linears = [m for m in body if isinstance(m, nn.Linear)] + [head]
     hidden = [m.out_features for m in linears[:-1]]

@@ -9,10 +9,10 @@ import pytest
 pytest.importorskip("stable_baselines3")
 torch = pytest.importorskip("torch")
 
-from stable_baselines3 import PPO, SAC  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 import agents  # noqa: E402
+from agents.algos import algorithm  # noqa: E402
 from agents.envs import make_sb3_env  # noqa: E402
 from agents.shipped import (  # noqa: E402
     PRETRAINED_DIR,
@@ -26,9 +26,9 @@ from agents.shipped import (  # noqa: E402
 def _model(algo):
     env = VecNormalize(make_sb3_env("SphereRoll-v1", "mixed", 3, control_dt=0.1), gamma=0.98)
     kwargs = {"policy_kwargs": {"net_arch": [32, 16]}, "seed": 0, "device": "cpu"}
-    if algo == "sac":
+    if algo in ("sac", "tqc"):
         kwargs["learning_starts"] = 1000
-    model = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", env, **kwargs)
+    model = algorithm(algo)("MlpPolicy", env, **kwargs)
     env.reset()
     for _ in range(40):  # non-trivial normalization statistics
         env.step(np.random.default_rng(0).uniform(-1, 1, (3, 2)).astype(np.float32))
@@ -38,8 +38,10 @@ def _model(algo):
     return model, env
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc"])
 def test_round_trip_gives_identical_actions(tmp_path, algo):
+    if algo == "tqc":
+        pytest.importorskip("sb3_contrib")
     model, vecnorm = _model(algo)
     policy = policy_from_sb3(
         model, vecnorm, env_id="SphereRoll-v1", control_dt=0.1, training={"seed": 0}

@@ -15,6 +15,7 @@ from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 from agents import arguments, hyperparameters  # noqa: E402
 from agents import envs as agent_envs  # noqa: E402
 from agents import train as tr  # noqa: E402
+from agents.algos import algorithm  # noqa: E402
 
 TINY = {
     "ppo": [
@@ -34,6 +35,7 @@ TINY = {
         "policy_kwargs.net_arch=[16]",
     ],
 }
+TINY["tqc"] = [*TINY["sac"], "policy_kwargs.n_quantiles=5", "top_quantiles_to_drop_per_net=1"]
 
 
 def _args(tmp_path, algo, name="run", **kw):
@@ -57,12 +59,14 @@ def _args(tmp_path, algo, name="run", **kw):
 
 
 def _params(run_dir, algo):
-    model = {"ppo": PPO, "sac": SAC}[algo].load(str(run_dir / "final_model.zip"), device="cpu")
+    model = algorithm(algo).load(str(run_dir / "final_model.zip"), device="cpu")
     return torch.cat([p.detach().flatten() for p in model.policy.parameters()])
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc"])
 def test_training_smoke_and_determinism(tmp_path, algo):
+    if algo == "tqc":
+        pytest.importorskip("sb3_contrib")
     rec = tr.train(_args(tmp_path, algo, "a"))
     assert rec["timesteps"] >= 288
     assert rec["gamma"] == pytest.approx(np.exp(-0.15 / 4.0), abs=1e-6)  # gamma_horizon
@@ -77,7 +81,7 @@ def test_training_smoke_and_determinism(tmp_path, algo):
     ):
         assert (out / name).exists(), name
     assert arguments.latest_checkpoint(out / "checkpoints")[0] == 288
-    if algo == "sac":
+    if algo != "ppo":
         assert (out / "checkpoints" / "model_replay_buffer_288_steps.pkl").exists()
     tr.train(_args(tmp_path, algo, "b"))
     tr.train(_args(tmp_path, algo, "c", seed=4))

@@ -142,6 +142,8 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
         for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
             params[key] = entry[key]
         params["reward_scale"] = entry.get("reward_scale", 1.0)
+    if algo == "tqc":  # sb3-contrib's default where the entry does not say
+        params["top_quantiles_to_drop_per_net"] = entry.get("top_quantiles_to_drop_per_net", 2)
     check = _SpaceCheck(params)
     SEARCH_SPACES[algo](check)
     if check.problems:

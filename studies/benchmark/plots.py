@@ -13,17 +13,27 @@ from sphere_env.trajectories import Step
 
 from ..common import plotting
 from ..common.episodes import has_vector
-from ..common.policies import POLICIES, make_policy
+from ..common.policies import make_policy
 from ..limit import references
 from .config import Config
 
-POLICY_COLORS = dict(
-    zip(
-        POLICIES,
-        ("C0", "C1", "C2", "C3", "C6", "C7", "C9", "y", "C4", "C5", "m", "C8", "c"),
-        strict=True,
-    )
-)
+# By name, so that a new policy does not recolor the others.
+POLICY_COLORS = {
+    "CT-paper": "C0",
+    "CT-tuned": "C1",
+    "FuzzyPD": "C2",
+    "LQR": "C3",
+    "LQR-tuned": "C6",
+    "MPC": "C7",
+    "Follower3D": "C9",
+    "LQR-circle": "y",
+    "PPO": "C4",
+    "SAC": "C5",
+    "TQC": "navy",
+    "PPO-3D": "m",
+    "PPO-3D-tilt": "C8",
+    "RPPO-3D-tilt": "c",
+}
 
 
 def _color(name: str) -> str:

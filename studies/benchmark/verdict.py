@@ -45,7 +45,7 @@ __all__ = ["FigureEight", "TEST_TASKS", "markdown", "profiles", "run", "summariz
 #: The classical families of the verdict: the controllers that track the corrected model too
 #: (the paper's PD and fuzzy PD diverge on it; the 3D follower has no decoupled version).
 CLASSICAL_FAMILIES = ("CT-tuned", "LQR", "LQR-tuned", "MPC")
-LEARNED_FAMILIES = ("PPO", "SAC")
+LEARNED_FAMILIES = ("PPO", "SAC", "TQC")
 #: Random test tasks, then the held-out shape.
 TEST_TASKS = ("step", "line", "circle", "figure_eight")
 #: The decoupled envs, where every family has a version.

@@ -5,8 +5,9 @@
   next to the controllers; the studies run ``MPC`` at control periods of at least
   :data:`MPC_MIN_DT` only (at 1 ms its 60-step horizon covers only 60 ms, at a cost per step
   close to the period's);
-- ``PPO``, ``SAC``: the shipped agents (``agents.load_pretrained``); those of SphereRoll-v1
-  drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and -v1;
+- ``PPO``, ``SAC``, ``TQC``: the shipped agents (``agents.load_pretrained``; TQC is
+  sb3-contrib's, where one is shipped); those of SphereRoll-v1 drive the 3D robot too (the
+  sim-to-sim gap), on SphereRoll3D-v0 and -v1;
 - ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1, on that env only;
 - ``PPO-3D-tilt``: the agent of SphereRoll3D-v2 (the axle tilt observed; distilled from the
   3D follower, then fine-tuned with PPO), on that env only;
@@ -40,7 +41,7 @@ __all__ = [
 CLASSICAL = CONTROLLERS
 #: Tuned on a test task (the paper circle): shown, never the classical reference.
 TEST_TUNED = ("LQR-circle",)
-LEARNED = ("PPO", "SAC", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
+LEARNED = ("PPO", "SAC", "TQC", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
 #: The one env each 3D-only agent drives.
 AGENT_ENV = {
     "PPO-3D": "SphereRoll3D-v1",

@@ -176,7 +176,7 @@ def test_search_spaces_hold_the_training_reward_and_randomization():
     from agents.arguments import env_kwargs, hyperparams_of
     from agents.tune import SEARCH_SPACES, TuneArgs, _train_args
 
-    for algo, batch in (("ppo", 1024), ("sac", 256)):
+    for algo, batch in (("ppo", 1024), ("sac", 256), ("tqc", 256)):
         trial = optuna.trial.FixedTrial(
             {
                 "learning_rate": 3e-4, "n_steps": 128 if algo == "ppo" else 3,
@@ -185,10 +185,12 @@ def test_search_spaces_hold_the_training_reward_and_randomization():
                 "log_std_init": -1.0, "net_width": 64, "tau": 0.01, "target_entropy": -2.0,
                 "action_scale": 0.4, "reward_scale": 1.0,
                 "squared_error_weight": 10.0, "randomize_range": 0.3,
+                "top_quantiles_to_drop_per_net": 5,
             }
         )  # fmt: skip
         overrides = [f"{k}={v}" for k, v in SEARCH_SPACES[algo](trial).items()]
         assert "squared_error_weight=10.0" in overrides
+        assert ("top_quantiles_to_drop_per_net=5" in overrides) == (algo == "tqc")
         args = _train_args(TuneArgs(algo=algo), overrides, Path("unused"))
         _, own, _ = hyperparams_of(args)
         assert own["squared_error_weight"] == 10.0
@@ -208,6 +210,7 @@ def _resolved(entry, control_dt=0.1):
     [
         ("ppo", None),
         ("sac", None),
+        ("tqc", None),
         ("sac", ROOT / "agents" / "hyperparams" / "sac_randomized.yml"),
         ("ppo", ROOT / "agents" / "hyperparams" / "tuned" / "ppo_SphereRoll-v0_dt0.1.yml"),
     ],

@@ -279,3 +279,14 @@ def test_a_policy_given_as_module_and_factory_names_its_row(tmp_path, monkeypatc
         with pytest.raises(SystemExit):
             flag = [] if bad.startswith("--") else ["--policy"]
             bm.main(["--quick", *flag, bad, "--out", str(tmp_path / "bad")])
+
+
+def test_every_built_in_policy_has_its_own_plot_color():
+    from matplotlib.colors import to_hex
+
+    from studies.benchmark.plots import POLICY_COLORS
+    from studies.common.policies import POLICIES
+
+    assert set(POLICY_COLORS) == set(POLICIES)
+    colors = [to_hex(c) for c in POLICY_COLORS.values()]
+    assert len(set(colors)) == len(colors), colors

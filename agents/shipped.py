@@ -63,6 +63,8 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
     from stable_baselines3 import PPO, SAC
 
     lstm = getattr(model.policy, "lstm_actor", None)  # sb3-contrib's RecurrentPPO
+    # SAC and sb3-contrib's TQC share one squashed actor (TQC by name: sb3-contrib is optional)
+    squashed = "sac" if isinstance(model, SAC) else "tqc" if type(model).__name__ == "TQC" else None
     if lstm is not None:
         if lstm.num_layers != 1:
             raise ValueError(
@@ -77,8 +79,8 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         body = model.policy.mlp_extractor.policy_net
         head = model.policy.action_net
         activation = algos.activation_name(model.policy.activation_fn)
-    elif isinstance(model, SAC) or type(model).__name__ == "TQC":  # the same squashed actor
-        algo = "sac" if isinstance(model, SAC) else "tqc"
+    elif squashed is not None:
+        algo = squashed
         body = model.actor.latent_pi
         head = model.actor.mu
         activation = algos.activation_name(model.actor.activation_fn)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 
 import gymnasium as gym
@@ -36,8 +37,15 @@ POLICY_COLORS = {
 }
 
 
+# The user's own policies: colors no built-in policy has, picked by a stable hash of the name
+# (crc32, unlike hash(), is the same in every run).
+USER_COLORS = ("olive", "saddlebrown", "darkgoldenrod", "slategray", "crimson", "teal")
+
+
 def _color(name: str) -> str:
-    return POLICY_COLORS.get(name, "C8")  # the user's own policies
+    if name in POLICY_COLORS:
+        return POLICY_COLORS[name]
+    return USER_COLORS[zlib.crc32(name.encode()) % len(USER_COLORS)]
 
 
 def _legend(policies, reference: bool = True) -> list:

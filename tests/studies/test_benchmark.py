@@ -290,3 +290,14 @@ def test_every_built_in_policy_has_its_own_plot_color():
     assert set(POLICY_COLORS) == set(POLICIES)
     colors = [to_hex(c) for c in POLICY_COLORS.values()]
     assert len(set(colors)) == len(colors), colors
+
+
+def test_a_users_policy_gets_a_color_no_built_in_one_has():
+    from matplotlib.colors import to_hex
+
+    from studies.benchmark.plots import POLICY_COLORS, _color
+
+    built_in = {to_hex(c) for c in POLICY_COLORS.values()}
+    names = ["my_policy", "module:Controller", "x"]
+    assert all(to_hex(_color(n)) not in built_in for n in names)
+    assert _color("my_policy") == _color("my_policy")  # the same in every call

@@ -8,21 +8,24 @@ of that car with the whole reference known in advance::
     subject to  x' = -v sin h + u cos h,   y' = v cos h + u sin h
                 h' = v tan(phi) / R,       phi' = -u / R
                 v' = a_drive,              u' = a_lean
-                |(a_drive, a_lean)| <= a_max,   |phi| <= max_tilt
+                |(a_drive + u h', a_lean - v h')| <= a_max,   |phi| <= max_tilt
                 at rest at the path's start, heading 0, axle level
 
 with ``v`` the rolling speed along the heading ``(-sin h, cos h)``, ``u`` the sideways rolling
 speed along the axle ``(cos h, sin h)`` (which tilts it: ``phi = -s / R``, the lean motor's
 decoupled axis) and ``a_max`` the acceleration the decoupled model sustains with its pendulum
-at ``max_pendulum`` from the vertical (one pendulum leans for both axes, so the bound is on the
-norm) (its linearized steady state; the motor torque then is
-well inside its bound). The turning law is the one the follower uses, checked against MuJoCo
-in the follower's tests. The pendulum's own dynamics are left out, so the robot accelerates at
-will within ``a_max``: this is an optimistic bound on what any controller reaches on that
-episode, not a plan the robot can replay. It is transcribed by multiple shooting at the
-control period (RK4 with the accelerations held) and solved with CasADi and IPOPT from a guess
-that sits on the reference (rolling forward along it, and where that leaves an error, backward);
-the problem is not convex, so it is the better of two local optima.
+at ``max_pendulum`` from the vertical (its linearized steady state; the motor torque then is
+well inside its bound). The bounded vector is the centre's acceleration in the ground frame,
+resolved along the heading and the axle: one pendulum leans for both axes, so the bound is on
+the norm, and a turn's centripetal part ``v h'`` counts, because the pendulum leans for it as
+for any sideways acceleration (the paper's eq. (39)). The turning law and that lean are
+checked against MuJoCo in the follower's tests. The pendulum's own dynamics are left out, so
+the robot accelerates at will within ``a_max``: this is an optimistic bound on what any
+controller reaches on that episode, not a plan the robot can replay. It is transcribed by
+multiple shooting at the control period (RK4 with the accelerations held) and solved with
+CasADi and IPOPT from a guess that sits on the reference (rolling forward along it, and where
+that leaves an error, backward); the problem is not convex, so it is the better of two local
+optima.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ import numpy as np
 
 from .base import AxisModel, check_real
 
-__all__ = ["car_model", "car_optimal_tracking", "sustained_acceleration"]
+__all__ = ["car_model", "car_optimal_tracking", "inertial_acceleration", "sustained_acceleration"]
 
 
 def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)) -> float:
@@ -53,6 +56,16 @@ def car_model(params=None, max_pendulum: float = math.radians(45.0)) -> tuple[fl
     (both masses scaled alike, say) have the same optimum."""
     model = AxisModel(params, "rolling")
     return float(model.params.radius), _sustained(model, max_pendulum)
+
+
+def inertial_acceleration(state, control, radius, tan=np.tan):
+    """The centre's acceleration (m/s^2) along the heading and along the axle: the held
+    accelerations plus the turn's part, ``(a_drive + u h', a_lean - v h')`` with
+    ``h' = v tan(phi) / R``. ``state``: rows ``x, y, h, v, phi, u``, a column per instant;
+    ``control``: rows drive, lean; ``tan``: ``casadi.tan`` for CasADi expressions."""
+    v, phi, u = state[3, :], state[4, :], state[5, :]
+    turn_rate = v * tan(phi) / radius
+    return control[0, :] + u * turn_rate, control[1, :] - v * turn_rate
 
 
 def _rhs(state, control, radius):
@@ -130,8 +143,10 @@ def car_optimal_tracking(
         opti.subject_to(states[:, k + 1] == xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
     start = np.array([reference[0, 0], reference[0, 1], 0.0, 0.0, 0.0, 0.0])
     opti.subject_to(states[:, 0] == start)
-    # one pendulum leans for both axes: the acceleration's norm is bounded, not each axis
-    opti.subject_to(controls[0, :] ** 2 + controls[1, :] ** 2 <= a_max**2)
+    # one pendulum leans for both axes: the norm of the centre's acceleration is bounded, the
+    # turn's centripetal part included (held accelerations, states at each period's start)
+    forward, sideways = inertial_acceleration(states[:, :-1], controls, radius, tan=ca.tan)
+    opti.subject_to(forward**2 + sideways**2 <= a_max**2)
     opti.subject_to(opti.bounded(-max_tilt, states[4, :], max_tilt))
     error = states[:2, :].T - reference
     cost = ca.sumsqr(error[np.flatnonzero(late), :]) / max(int(late.sum()), 1)

@@ -66,11 +66,29 @@ def test_path_obeys_the_car_model_and_the_bounds():
             a[1],
         ]
 
-    state = np.zeros(6)
+    def ground_velocity(s):
+        _, _, h, v, _, u = s
+        return np.array([-v * math.sin(h) + u * math.cos(h), v * math.cos(h) + u * math.sin(h)])
+
+    state, centre_accel, turn_part = np.zeros(6), [], []
     for k in range(steps):  # one interval at a time: the acceleration jumps at the instants
-        sol = solve_ivp(rhs, (k * dt, (k + 1) * dt), state, rtol=1e-10, atol=1e-12)
+        sol = solve_ivp(
+            rhs, (k * dt, (k + 1) * dt), state, rtol=1e-10, atol=1e-12, dense_output=True
+        )
+        # the centre's acceleration at the period's start, by differencing the integrated
+        # velocity in the ground frame, resolved along the heading and the axle
+        eps = 1e-5
+        t0 = k * dt
+        a = (ground_velocity(sol.sol(t0 + 2 * eps)) - ground_velocity(sol.sol(t0))) / (2 * eps)
+        h = state[2]
+        centre_accel.append([a @ [-math.sin(h), math.cos(h)], a @ [math.cos(h), math.sin(h)]])
+        turn_part.append(abs(state[3] ** 2 * math.tan(state[4]) / radius))
         state = sol.y[:, -1]
         np.testing.assert_allclose(state, result["state"][k + 1], atol=1e-5)
-    assert np.hypot(accel[:, 0], accel[:, 1]).max() <= sustained_acceleration() * (1 + 1e-6)
+    # the bound holds for the centre's acceleration, the turn's centripetal part included,
+    # and that part is a real share of it on this path
+    a_max = sustained_acceleration()
+    assert np.hypot(*np.array(centre_accel).T).max() <= a_max * (1 + 1e-3)
+    assert max(turn_part) > 0.2 * a_max
     assert np.abs(result["state"][:, 4]).max() <= max_tilt * (1 + 1e-6)
     assert result["rms_after_settle_m"] < 0.01  # 2 s are enough to turn onto this line

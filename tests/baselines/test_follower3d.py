@@ -34,6 +34,34 @@ def test_heading_turns_at_v_tan_tilt_over_r():
     np.testing.assert_allclose(rate[late], predicted[late], rtol=0.05)
 
 
+def test_a_steady_turn_leans_the_pendulum_for_its_centripetal_acceleration():
+    """The car model's acceleration bound counts a turn's centripetal part: in MuJoCo the lean
+    pendulum of a robot in a steady turn hangs where the decoupled lean axis holds it for the
+    same sideways acceleration (``- v dh/dt`` along the axle), as the paper's eq. (39) says."""
+    dt, radius = 0.05, 0.2
+    lqr = LQR(dt)
+    angle_per_accel, _ = lqr.axis_model.steady_acceleration()
+    ground_sign = lqr.axis_model.ground_sign[1]
+    for lean_reference in (0.05, 0.15):  # tilts of about 11 and 32 deg
+        env = gym.make("SphereRoll3D-v1", task=Line((0.0, 0.2)), control_dt=dt, episode_time=10.0)
+        obs, info = env.reset(seed=0)
+        headings, speeds, leans = [], [], []
+        for k in range(env.unwrapped.max_steps):
+            o = obs.copy()
+            if k * dt >= 3.0:  # as above: hold the speed, lean the pendulum sideways
+                o[0], o[1], o[2], o[3], o[4], o[5] = 0.0, 0.0, -o[6], 0.2 - o[7], lean_reference, 0
+            obs, *_, info = env.step(lqr.predict(o)[0])
+            headings.append(info["heading"])
+            speeds.append(np.hypot(*(info["qvel"][:2])))
+            leans.append(np.arctan2(obs[10], obs[11]))
+        late = slice(int(6.0 / dt), -1)
+        turn_rate = np.gradient(np.unwrap(headings), dt)[late]
+        sideways = -np.array(speeds)[late] * turn_rate
+        predicted = angle_per_accel * sideways / (ground_sign * radius)
+        assert np.abs(np.mean(sideways)) > 0.03  # m/s^2: a real turn
+        np.testing.assert_allclose(np.mean(leans[late]), np.mean(predicted), rtol=0.1)
+
+
 def _episodes(task, control_dt, seeds, policy=None, **kw):
     venv = gym.make_vec(
         "SphereRoll3D-v1", num_envs=len(seeds), task=task, control_dt=control_dt, **kw

@@ -300,6 +300,8 @@ def main(argv=None) -> int:
     # path rows carry the car-model optimum, step rows do not: every key is a column
     columns = list(dict.fromkeys(key for row in rows for key in row))
     reports.write_csv(out / "runs.csv", rows, columns)
+    import mujoco
+
     table = summary_table(rows)
     (out / "targets.md").write_text(
         "# Policies on SphereRoll3D-v1 against the path-following targets\n\n"
@@ -307,15 +309,17 @@ def main(argv=None) -> int:
         "after 3 s, or 1.2x its car-model optimum where that is above 5 cm; axle tilt < 60 "
         "deg, slip < 1e-3 m/s, MuJoCo stable), seeds 0-9; paper circle RMS (* = a target "
         "missed). PPO-3D-tilt and RPPO-3D-tilt (an LSTM) run on SphereRoll3D-v2, the same "
-        "robot with the axle tilt observed.\n\n" + table + "\n"
+        f"robot with the axle tilt observed. MuJoCo {mujoco.__version__}: runs that diverge "
+        "differ between MuJoCo versions.\n\n" + table + "\n"
     )
     if any(r["policy"] == "Follower3D" and r["robot"] == "paper's robot" for r in rows):
         (out / "optimum.md").write_text(
             "# The car model's best tracking of each random path, and the follower's\n\n"
             "RMS error after 3 s on SphereRoll3D-v1's random lines and circles (seeds as run), "
             "the paper's robot. The optimum is the car model's trajectory optimization with "
-            "the whole path known in advance (tilt within 40 deg, accelerations within the "
-            "pendulum's 45 deg steady state); a path's target is 5 cm, or 1.2x an optimum "
+            "the whole path known in advance (tilt within 40 deg; the centre's acceleration, "
+            "a turn's included, within the pendulum's 45 deg steady state); a path's target "
+            "is 5 cm, or 1.2x an optimum "
             "above that (* = a target missed).\n\n" + optimum_table(rows) + "\n"
         )
     print(table)

@@ -319,8 +319,9 @@ def main(argv=None) -> int:
             "the paper's robot. The optimum is the car model's trajectory optimization with "
             "the whole path known in advance (tilt within 40 deg; the centre's acceleration, "
             "a turn's included, within the pendulum's 45 deg steady state); a path's target "
-            "is 5 cm, or 1.2x an optimum "
-            "above that (* = a target missed).\n\n" + optimum_table(rows) + "\n"
+            "is 5 cm, or 1.2x an optimum above that (* = a target missed).\n\n"
+            + optimum_table(rows)
+            + "\n"
         )
     print(table)
     return 0

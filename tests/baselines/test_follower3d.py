@@ -11,25 +11,41 @@ from sphere_env.trajectories import PAPER_CIRCLE, Line
 pytest.importorskip("mujoco")
 
 
+def _steady_turn(dt, lean_reference, episode_time):
+    """The LQR rolls at 0.2 m/s, and from 3 s on holds that speed while a sideways reference
+    acceleration leans its pendulum, so the axle tilts and the robot turns. Returns MuJoCo's
+    heading, axle tilt and centre speed, and the observed lean pendulum angle, per step."""
+    env = gym.make(
+        "SphereRoll3D-v1", task=Line((0.0, 0.2)), control_dt=dt, episode_time=episode_time
+    )
+    lqr = LQR(dt)
+    obs, info = env.reset(seed=0)
+    rows = []
+    for k in range(env.unwrapped.max_steps):
+        o = obs.copy()
+        if k * dt >= 3.0:
+            o[0], o[1], o[2], o[3], o[4], o[5] = 0.0, 0.0, -o[6], 0.2 - o[7], lean_reference, 0.0
+        obs, *_, info = env.step(lqr.predict(o)[0])
+        rows.append(
+            (
+                info["heading"],
+                info["axle_tilt"],
+                np.hypot(*(info["qvel"][:2])),
+                np.arctan2(obs[10], obs[11]),
+            )
+        )
+    heading, tilt, speed, lean = np.array(rows).T
+    return {"heading": heading, "tilt": tilt, "speed": speed, "lean": lean}
+
+
 def test_heading_turns_at_v_tan_tilt_over_r():
     """The premise: rolling forward at v on an axle tilted by phi turns the heading at
     v tan(phi) / R, read off MuJoCo's state (heading, axle tilt, centre velocity)."""
     dt = 0.05
-    env = gym.make("SphereRoll3D-v1", task=Line((0.0, 0.2)), control_dt=dt, episode_time=8.0)
-    lqr = LQR(dt)
-    obs, info = env.reset(seed=0)
-    headings, predicted = [], []
-    for k in range(env.unwrapped.max_steps):
-        o = obs.copy()
-        if k * dt >= 3.0:  # hold the speed, lean the pendulum sideways: the axle tilts
-            o[0], o[1], o[2], o[3], o[4], o[5] = 0.0, 0.0, -o[6], 0.2 - o[7], 0.1, 0.0
-        obs, *_, info = env.step(lqr.predict(o)[0])
-        speed = np.hypot(*(info["qvel"][:2]))
-        headings.append(info["heading"])
-        predicted.append(speed * np.tan(info["axle_tilt"]) / 0.2)
-    rate = np.gradient(np.unwrap(headings), dt)
+    turn = _steady_turn(dt, 0.1, episode_time=8.0)
+    rate = np.gradient(np.unwrap(turn["heading"]), dt)
+    predicted = turn["speed"] * np.tan(turn["tilt"]) / 0.2
     late = slice(int(5.0 / dt), None)  # a steady turn with the axle tilted by 15-25 deg
-    predicted = np.array(predicted)
     assert np.min(np.abs(predicted[late])) > 0.2  # it does turn
     np.testing.assert_allclose(rate[late], predicted[late], rtol=0.05)
 
@@ -39,27 +55,16 @@ def test_a_steady_turn_leans_the_pendulum_for_its_centripetal_acceleration():
     pendulum of a robot in a steady turn hangs where the decoupled lean axis holds it for the
     same sideways acceleration (``- v dh/dt`` along the axle), as the paper's eq. (39) says."""
     dt, radius = 0.05, 0.2
-    lqr = LQR(dt)
-    angle_per_accel, _ = lqr.axis_model.steady_acceleration()
-    ground_sign = lqr.axis_model.ground_sign[1]
+    model = LQR(dt).axis_model
+    angle_per_accel, _ = model.steady_acceleration()
     for lean_reference in (0.05, 0.15):  # tilts of about 11 and 32 deg
-        env = gym.make("SphereRoll3D-v1", task=Line((0.0, 0.2)), control_dt=dt, episode_time=10.0)
-        obs, info = env.reset(seed=0)
-        headings, speeds, leans = [], [], []
-        for k in range(env.unwrapped.max_steps):
-            o = obs.copy()
-            if k * dt >= 3.0:  # as above: hold the speed, lean the pendulum sideways
-                o[0], o[1], o[2], o[3], o[4], o[5] = 0.0, 0.0, -o[6], 0.2 - o[7], lean_reference, 0
-            obs, *_, info = env.step(lqr.predict(o)[0])
-            headings.append(info["heading"])
-            speeds.append(np.hypot(*(info["qvel"][:2])))
-            leans.append(np.arctan2(obs[10], obs[11]))
+        turn = _steady_turn(dt, lean_reference, episode_time=10.0)
         late = slice(int(6.0 / dt), -1)
-        turn_rate = np.gradient(np.unwrap(headings), dt)[late]
-        sideways = -np.array(speeds)[late] * turn_rate
-        predicted = angle_per_accel * sideways / (ground_sign * radius)
+        turn_rate = np.gradient(np.unwrap(turn["heading"]), dt)[late]
+        sideways = -turn["speed"][late] * turn_rate
+        predicted = angle_per_accel * sideways / (model.ground_sign[1] * radius)
         assert np.abs(np.mean(sideways)) > 0.03  # m/s^2: a real turn
-        np.testing.assert_allclose(np.mean(leans[late]), np.mean(predicted), rtol=0.1)
+        np.testing.assert_allclose(np.mean(turn["lean"][late]), np.mean(predicted), rtol=0.1)
 
 
 def _episodes(task, control_dt, seeds, policy=None, **kw):

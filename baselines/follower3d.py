@@ -35,12 +35,15 @@ Three laws, chosen per robot and step:
   ``max_tilt - 2 tilt_guard``. Its tilt is pure pursuit's, bounded by
   ``max_tilt - tilt_margin``, reached at no more than ``max_tilt_rate`` by a stiffer lean
   LQR (``tilt_lqr``) with the turn's sideways acceleration fed forward. Its speed is the
-  reference's plus the along-track error over ``catch_time``, at most ``max_speed`` and the
-  speed whose lateral acceleration on the turn is ``max_lateral_accel``: the robot slows in
-  tight turns and waits when it is ahead of the reference;
+  reference's plus the along-track error over ``catch_time``, at most ``max_speed`` (or the
+  reference's speed plus ``catch_margin``, if that is more: a reference faster than
+  ``max_speed`` is still caught up with) and the speed whose lateral acceleration on the turn
+  is ``max_lateral_accel``: the robot slows in tight turns and waits when it is ahead of the
+  reference;
 - on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
   so that a reference that runs away from rest is caught up with at a bounded acceleration
-  (the pendulum, which the acceleration leans, stays well below horizontal), and a torque
+  (the pendulum, which the acceleration leans, stays well below horizontal), and at
+  ``max_overspeed_error`` where the robot rolls faster than wanted, so that it brakes; a torque
   that swings a pendulum further past ``pendulum_soft`` (drive axis, lean axis; rad from
   vertical) fades out, to nothing at ``pendulum_hard``;
 - a moving reference within ``align_error`` m and ``align`` rad of the rolling direction:
@@ -139,6 +142,13 @@ class PathFollower3D(BasePolicy):
         # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
         self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.4, 0.3
         self.max_speed_error = 0.2
+        # the cap on the error of a robot faster than wanted is looser: at max_speed_error the
+        # along-track error's pull outweighed it and the robot sped up past the reference until
+        # it lost control (fast random circles)
+        self.max_overspeed_error = 0.5
+        # a reference faster than max_speed is still caught up with, at up to its speed plus
+        # catch_margin (m/s): random circles run at up to 0.63 m/s
+        self.catch_margin = 0.1
         self.pendulum_soft = np.radians([45.0, 30.0])
         self.pendulum_hard = np.radians([70.0, 63.0])
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
@@ -272,7 +282,9 @@ class PathFollower3D(BasePolicy):
         # the speed error is capped too: a reference that runs away from rest is caught up with
         # at a bounded acceleration, the pendulum well below horizontal
         speed_err = np.where(pursue, direction * pursuit_speed, direction * speed_ref) - vy
-        speed_err = np.clip(speed_err, -self.max_speed_error, self.max_speed_error)
+        speed_err = direction * np.clip(
+            direction * speed_err, -self.max_overspeed_error, self.max_speed_error
+        )
         vel_err = np.where(moving, speed_err, vel_err)
         path_accel = direction * (o[:, 4] * ux + o[:, 5] * uy)
         accel = np.where(moving, path_accel, accel)
@@ -337,7 +349,8 @@ class PathFollower3D(BasePolicy):
         kappa = np.where(direction * py < 0.0, np.where(px >= 0.0, 1.0, -1.0) * tightest, kappa)
         bound = self.max_tilt - self.tilt_margin
         target = np.clip(-np.arctan(kappa * radius), -bound, bound)
-        wanted = np.clip(speed + along / self.catch_time, 0.0, self.max_speed)
+        fastest = np.maximum(self.max_speed, speed + self.catch_margin)
+        wanted = np.clip(speed + along / self.catch_time, 0.0, fastest)
         curvature = np.tan(np.maximum(np.abs(target), np.abs(tilt))) / radius
         turn_speed = np.sqrt(self.max_lateral_accel / np.maximum(curvature, 1e-9))
         return target, np.minimum(wanted, turn_speed)

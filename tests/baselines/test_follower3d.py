@@ -6,7 +6,7 @@ import pytest
 
 import sphere_env  # noqa: F401
 from baselines import LQR, PathFollower3D
-from sphere_env.trajectories import PAPER_CIRCLE, Line
+from sphere_env.trajectories import PAPER_CIRCLE, Circle, Line
 
 pytest.importorskip("mujoco")
 
@@ -136,6 +136,21 @@ def test_tilt_stays_near_max_tilt_and_the_robot_stays_near_the_path(task, contro
     assert np.all(out["max_error"] < 1.0), out["max_error"]
     assert np.all(out["final"] < 0.05), out["final"]
     assert not out["terminated"].any() and np.all(out["warnings"] == 0)
+
+
+@pytest.mark.parametrize("control_dt", [0.1, 0.15])
+def test_a_circle_faster_than_max_speed_that_starts_along_the_axle(control_dt):
+    """A 0.44 m/s circle (above ``max_speed``) whose reference first runs 80 deg off the
+    rolling direction: the robot falls behind while it turns, then catches up without
+    overspeeding into a runaway (it once ended 15 m away with the axle at 85 deg)."""
+    radius, phase = 1.4, np.radians(80.0)
+    center = (-radius * np.cos(phase), -radius * np.sin(phase))
+    circle = Circle(radius, 20.0, center=center, phase=phase)
+    out = _episodes(circle, control_dt, [0])
+    assert np.degrees(out["tilt"][0]) < 40.0 + 5.0
+    assert out["max_error"][0] < 1.0
+    assert out["final"][0] < 0.05
+    assert out["slip"][0] < 1e-3
 
 
 def test_a_smaller_max_tilt_is_kept_too():

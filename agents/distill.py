@@ -3,7 +3,10 @@
 DAgger (Ross, Gordon and Bagnell, 2011): the first round rolls the expert out; every later
 round rolls the current student out, and the expert labels every observation the student
 visits, with its own state carried along the student's trajectory. The student is refit on
-all labels so far. The actor has the shipped agents' format, so that it loads with
+all labels so far. With ``init_from`` (a shipped agent's file) the student starts as that
+agent: the first round rolls it out, and every refit starts from its weights, with its frozen
+observation normalization, so that DAgger refines an agent rather than building a new one.
+The actor has the shipped agents' format, so that it loads with
 :func:`agents.load_pretrained`: a memoryless MLP (:class:`agents.actors.PretrainedPolicy`,
 PPO's clipped output, which fine-tunes with ``agents.train --init-from``), or an LSTM actor
 in sb3-contrib RecurrentPPO's layout (:class:`agents.recurrent.RecurrentPolicy`), fit on
@@ -15,9 +18,11 @@ episode_start)``; the library does not depend on which.
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -27,9 +32,9 @@ import torch
 import sphere_env  # noqa: F401  (registers the ids)
 
 from .recurrent import fit_recurrent_actor
-from .shipped import FORMAT_VERSION, PretrainedPolicy, build_actor
+from .shipped import FORMAT_VERSION, PretrainedPolicy, build_actor, load_policy
 
-__all__ = ["DaggerConfig", "collect", "dagger", "fit_actor", "replay"]
+__all__ = ["DaggerConfig", "collect", "dagger", "fit_actor", "load_initial_student", "replay"]
 
 
 @dataclass
@@ -50,6 +55,9 @@ class DaggerConfig:
     learning_rate: float = 1e-3
     seed: int = 0
     env_kwargs: dict = field(default_factory=dict)
+    # a shipped agent's .pt file the student starts from (its sizes replace hidden and
+    # lstm_hidden); None: a fresh student, the expert rolled out first
+    init_from: str | None = None
 
     def __post_init__(self):
         for name in ("rounds", "episodes", "epochs", "batch_size", "sequence_batch"):
@@ -107,26 +115,35 @@ def collect(
 
 
 def fit_actor(
-    episodes: list[tuple[np.ndarray, np.ndarray]], config: DaggerConfig, norm: dict
+    episodes: list[tuple[np.ndarray, np.ndarray]],
+    config: DaggerConfig,
+    norm: dict,
+    init: PretrainedPolicy | None = None,
 ) -> PretrainedPolicy:
-    """A fresh actor fit to the expert's labels of ``episodes`` by mean squared error on the
+    """An actor fit to the expert's labels of ``episodes`` by mean squared error on the
     observations as it normalizes them (``norm``: frozen VecNormalize statistics): an MLP on
-    single steps, or with ``config.lstm_hidden`` an LSTM actor on whole episodes."""
+    single steps, or with ``config.lstm_hidden`` an LSTM actor on whole episodes. With
+    ``init`` the fit starts from a copy of that agent's actor, of its sizes and algorithm."""
     obs_dim, act_dim = episodes[0][0].shape[1], episodes[0][1].shape[1]
-    metadata = {
-        "format": FORMAT_VERSION,
-        "algo": "recurrent_ppo" if config.lstm_hidden else "ppo",
-        "env_id": config.env_id,
-        "control_dt": config.control_dt,
-        "obs_dim": int(obs_dim),
-        "act_dim": int(act_dim),
-        "hidden": list(config.hidden),
-        "activation": "tanh",
-        "squash": "clip",
-        "obs_norm": norm,
-    }
-    if config.lstm_hidden:
-        metadata["lstm_hidden"] = config.lstm_hidden
+    if init is not None:
+        metadata = {k: v for k, v in init.metadata.items() if k not in ("training", "evaluation")}
+        metadata = {**copy.deepcopy(metadata), "obs_norm": norm}
+    else:
+        metadata = {
+            "format": FORMAT_VERSION,
+            "algo": "recurrent_ppo" if config.lstm_hidden else "ppo",
+            "env_id": config.env_id,
+            "control_dt": config.control_dt,
+            "obs_dim": int(obs_dim),
+            "act_dim": int(act_dim),
+            "hidden": list(config.hidden),
+            "activation": "tanh",
+            "squash": "clip",
+            "obs_norm": norm,
+        }
+        if config.lstm_hidden:
+            metadata["lstm_hidden"] = config.lstm_hidden
+    if "lstm_hidden" in metadata:
         return fit_recurrent_actor(
             episodes,
             metadata,
@@ -134,9 +151,13 @@ def fit_actor(
             config.sequence_batch,
             config.learning_rate,
             config.seed,
+            init_actor=None if init is None else init.actor,
         )
     torch.manual_seed(config.seed)
-    actor = build_actor(obs_dim, list(config.hidden), act_dim, "tanh")
+    if init is not None:
+        actor = copy.deepcopy(init.actor)
+    else:
+        actor = build_actor(obs_dim, list(config.hidden), act_dim, "tanh")
     student = PretrainedPolicy(actor, metadata)
     observations = np.concatenate([obs for obs, _ in episodes])
     x = torch.as_tensor(student.normalize(observations), dtype=torch.float32)
@@ -169,6 +190,24 @@ def replay(student: PretrainedPolicy, episodes: list[tuple[np.ndarray, np.ndarra
     return np.concatenate([a[: len(obs)] for a, (obs, _) in zip(actions, episodes, strict=True)])
 
 
+def load_initial_student(config: DaggerConfig) -> PretrainedPolicy:
+    """The agent of ``config.init_from``; ValueError unless it acts on ``config``'s env and
+    control period."""
+    path = Path(config.init_from)
+    if path.suffix != ".pt" or not path.is_file() or not path.with_suffix(".json").is_file():
+        raise ValueError(
+            f"init_from must be a shipped-format agent, a .pt file with its .json beside it, "
+            f"got {config.init_from!r}"
+        )
+    init = load_policy(path)
+    if init.env_id != config.env_id or not np.isclose(init.control_dt, config.control_dt):
+        raise ValueError(
+            f"init_from must be an agent of {config.env_id} at control_dt={config.control_dt:g}, "
+            f"got one of {init.env_id} at {init.control_dt:g} ({config.init_from})"
+        )
+    return init
+
+
 def dagger(
     config: DaggerConfig,
     expert,
@@ -179,7 +218,10 @@ def dagger(
     begin = time.perf_counter()
     seed = config.first_seed
     episodes, history = [], []
-    student, norm = None, None
+    student, norm, init = None, None, None
+    if config.init_from is not None:
+        init = load_initial_student(config)
+        student, norm = init, init.metadata["obs_norm"]
     for round_index in range(config.rounds):
         for task in config.tasks:
             seeds = range(seed, seed + config.episodes)
@@ -193,7 +235,7 @@ def dagger(
                 "epsilon": 1e-8,
                 "clip_obs": 10.0,
             }
-        student = fit_actor(episodes, config, norm)
+        student = fit_actor(episodes, config, norm, init)
         labels = np.concatenate([act for _, act in episodes])
         record = {
             "round": round_index,

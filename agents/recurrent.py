@@ -12,6 +12,7 @@ Stored as the memoryless agents are (:mod:`agents.shipped`): the weights' ``stat
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -109,13 +110,18 @@ def fit_recurrent_actor(
     batch_size: int,
     learning_rate: float,
     seed: int,
+    init_actor: RecurrentActor | None = None,
 ) -> RecurrentPolicy:
-    """A fresh LSTM actor fit to the labels of whole ``episodes``, ``(observations, labels)``
+    """An LSTM actor fit to the labels of whole ``episodes``, ``(observations, labels)``
     each, by mean squared error through time from the zero state (``metadata``: the new
     policy's, ``lstm_hidden``, ``hidden`` and ``obs_norm`` included); ``batch_size`` counts
-    episodes."""
+    episodes. The fit starts from a copy of ``init_actor`` if given (of ``metadata``'s sizes),
+    else from a fresh actor."""
     torch.manual_seed(seed)
-    actor = RecurrentActor.from_metadata(metadata)
+    if init_actor is not None:
+        actor = copy.deepcopy(init_actor)
+    else:
+        actor = RecurrentActor.from_metadata(metadata)
     policy = RecurrentPolicy(actor, metadata)
     length = max(len(obs) for obs, _ in episodes)
     x = np.zeros((length, len(episodes), metadata["obs_dim"]), dtype=np.float32)

@@ -12,7 +12,8 @@
 - ``PPO-3D-tilt``: the agent of SphereRoll3D-v2 (the axle tilt observed; distilled from the
   3D follower, then fine-tuned with PPO), on that env only;
 - ``RPPO-3D-tilt``: the LSTM agent of SphereRoll3D-v2 (distilled from the 3D follower with
-  memory, then fine-tuned with sb3-contrib's RecurrentPPO), on that env only.
+  memory, fine-tuned with sb3-contrib's RecurrentPPO, then refined near the path by DAgger),
+  on that env only.
 
 The agents know only the paper's robot: with other ``params`` they have no version.
 """

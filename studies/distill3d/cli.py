@@ -6,19 +6,27 @@ student sees SphereRoll3D-v2's 15, the tilt included: an MLP that keeps no state
 its own (its roll-away mode on steps). It is trained on
 random steps (twice as many), lines and circles from env reset seeds 10000 on, never on the
 evaluation seeds 0-9 or the paper's circle.
+
+``--init-from AGENT.pt`` refines an agent instead (its sizes, its observation normalization,
+its weights as the start of every refit), and ``--near-path R`` with it lets the follower label
+only where the robot is within R m of a moving reference, the agent itself everywhere else
+(:class:`studies.distill3d.teacher.NearPathTeacher`).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import shlex
 import sys
 from pathlib import Path
 
-from agents.distill import DaggerConfig, dagger
+from agents.distill import DaggerConfig, dagger, load_initial_student
 from agents.shipped import export_policy, paper_circle_rms
 from baselines import PathFollower3D
 from sphere_env.cli import HelpFormatter
+
+from .teacher import NearPathTeacher
 
 ENV_ID = "SphereRoll3D-v2"
 #: Training tasks of each round: steps weigh twice (the learned policy's targets are steps).
@@ -52,6 +60,16 @@ def main(argv=None) -> int:
     parser.add_argument("--learning-rate", type=float, default=1e-3, help="Adam's step size")
     parser.add_argument("--epochs", type=int, default=60, help="epochs of each refit")
     parser.add_argument("--seed", type=int, default=0, help="seed of the network's fit")
+    parser.add_argument(
+        "--init-from", default=None, help="a shipped-format agent (.pt) to refine, not a new one"
+    )
+    parser.add_argument(
+        "--near-path",
+        type=float,
+        default=None,
+        help="with --init-from: the follower labels within this distance (m) of a moving "
+        "reference only, the agent itself elsewhere",
+    )
     ns = parser.parse_args(argv)
     try:
         config = DaggerConfig(
@@ -66,15 +84,27 @@ def main(argv=None) -> int:
             learning_rate=ns.learning_rate,
             epochs=ns.epochs,
             seed=ns.seed,
+            init_from=ns.init_from,
         )
         expert = PathFollower3D(ns.control_dt)
-    except ValueError as exc:
+        if ns.near_path is not None:
+            if not (math.isfinite(ns.near_path) and ns.near_path > 0):
+                raise ValueError(f"near_path must be a distance in (0, inf) m, got {ns.near_path}")
+            if ns.init_from is None:
+                raise ValueError("near_path needs init_from: the agent that labels off the path")
+            agent = load_initial_student(config)
+            expert = NearPathTeacher(expert, agent, ns.near_path, follower_view)
+        elif ns.init_from is not None:
+            load_initial_student(config)  # checked before anything runs
+    except (ValueError, OSError) as exc:
         parser.error(str(exc))
-    student, history = dagger(config, expert, follower_view)
+    view = (lambda obs: obs) if ns.near_path is not None else follower_view
+    student, history = dagger(config, expert, view)
     wall = history[-1]["wall_time_s"]
     student.metadata["training"] = {
         "command": shlex.join(["python", "-m", "studies.distill3d", *(argv or sys.argv[1:])]),
-        "method": "DAgger from baselines.PathFollower3D (studies.distill3d)",
+        "method": "DAgger from baselines.PathFollower3D (studies.distill3d)"
+        + ("" if ns.near_path is None else f", near a moving path ({ns.near_path:g} m) only"),
         "seed": ns.seed,
         "timesteps": history[-1]["samples"],
         "wall_time_s": wall,

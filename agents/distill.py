@@ -126,8 +126,8 @@ def fit_actor(
     ``init`` the fit starts from a copy of that agent's actor, of its sizes and algorithm."""
     obs_dim, act_dim = episodes[0][0].shape[1], episodes[0][1].shape[1]
     if init is not None:
-        metadata = {k: v for k, v in init.metadata.items() if k not in ("training", "evaluation")}
-        metadata = {**copy.deepcopy(metadata), "obs_norm": norm}
+        kept = {k: v for k, v in init.metadata.items() if k not in ("training", "evaluation")}
+        metadata = {**copy.deepcopy(kept), "obs_norm": norm}
     else:
         metadata = {
             "format": FORMAT_VERSION,

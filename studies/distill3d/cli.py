@@ -16,7 +16,6 @@ only where the robot is within R m of a moving reference, the agent itself every
 from __future__ import annotations
 
 import argparse
-import math
 import shlex
 import sys
 from pathlib import Path
@@ -24,6 +23,7 @@ from pathlib import Path
 from agents.distill import DaggerConfig, dagger, load_initial_student
 from agents.shipped import export_policy, paper_circle_rms
 from baselines import PathFollower3D
+from sphere_env.checks import positive
 from sphere_env.cli import HelpFormatter
 
 from .teacher import NearPathTeacher
@@ -86,16 +86,15 @@ def main(argv=None) -> int:
             seed=ns.seed,
             init_from=ns.init_from,
         )
-        expert = PathFollower3D(ns.control_dt)
         if ns.near_path is not None:
-            if not (math.isfinite(ns.near_path) and ns.near_path > 0):
-                raise ValueError(f"near_path must be a distance in (0, inf) m, got {ns.near_path}")
+            positive(ns.near_path, "near_path")
             if ns.init_from is None:
                 raise ValueError("near_path needs init_from: the agent that labels off the path")
-            agent = load_initial_student(config)
+        expert = PathFollower3D(ns.control_dt)
+        # loaded here so that a bad agent is an error before anything runs
+        agent = None if ns.init_from is None else load_initial_student(config)
+        if ns.near_path is not None:
             expert = NearPathTeacher(expert, agent, ns.near_path, follower_view)
-        elif ns.init_from is not None:
-            load_initial_student(config)  # checked before anything runs
     except (ValueError, OSError) as exc:
         parser.error(str(exc))
     view = (lambda obs: obs) if ns.near_path is not None else follower_view

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sphere_env.checks import positive
+
 __all__ = ["MOVING_SPEED", "NearPathTeacher"]
 
 #: A reference slower than this (m/s) counts as a fixed target.
@@ -36,9 +38,8 @@ class NearPathTeacher:
     """
 
     def __init__(self, follower, agent, radius: float, follower_view):
-        if not (isinstance(radius, (int, float)) and np.isfinite(radius) and radius > 0):
-            raise ValueError(f"radius must be a distance in (0, inf) m, got {radius!r}")
-        self.follower, self.agent, self.radius = follower, agent, float(radius)
+        self.follower, self.agent = follower, agent
+        self.radius = positive(radius, "radius")
         self.follower_view = follower_view
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):

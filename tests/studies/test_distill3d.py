@@ -11,7 +11,7 @@ import pytest
         (["--control-dt", "-1"], "control_dt"),
         (["--near-path", "0.05"], "near_path needs init_from"),
         (["--init-from", "missing.pt"], "init_from must be a shipped-format agent"),
-        (["--init-from", "missing.pt", "--near-path", "-1"], "near_path must be a distance"),
+        (["--init-from", "missing.pt", "--near-path", "-1"], "near_path must be in (0, inf)"),
     ],
 )
 def test_distill_cli_bad_arguments_are_one_line_errors(tmp_path, capsys, extra, message):
@@ -47,5 +47,5 @@ def test_near_path_teacher_takes_the_follower_only_near_a_moving_reference():
     np.testing.assert_allclose(labels[near], follower.predict(obs[near, :14])[0], atol=1e-6)
     np.testing.assert_allclose(labels[~near], agent.predict(obs[~near])[0], atol=1e-6)
     assert np.abs(labels[near] - agent.predict(obs[near])[0]).max() > 1e-3
-    with pytest.raises(ValueError, match="radius must be a distance"):
+    with pytest.raises(ValueError, match=r"radius must be in \(0, inf\)"):
         NearPathTeacher(follower, agent, 0.0, lambda obs: obs)

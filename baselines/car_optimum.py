@@ -21,11 +21,18 @@ the norm, and a turn's centripetal part ``v h'`` counts, because the pendulum le
 for any sideways acceleration (the paper's eq. (39)). The turning law and that lean are
 checked against MuJoCo in the follower's tests. The pendulum's own dynamics are left out, so
 the robot accelerates at will within ``a_max``: this is an optimistic bound on what any
-controller reaches on that episode, not a plan the robot can replay. It is transcribed by
+controller reaches on that episode, not a plan the robot can always replay. It is transcribed by
 multiple shooting at the control period (RK4 with the accelerations held) and solved with
 CasADi and IPOPT from a guess that sits on the reference (rolling forward along it, and where
 that leaves an error, backward); the problem is not convex, so it is the better of two local
 optima.
+
+:func:`replay_in_mujoco` checks a solution on the full robot: SphereRoll3D-v1's LQR tracks the
+planned positions, velocities and accelerations as its reference, in the robot's heading frame
+(the robot's ground position and heading taken from the env), so that the plan's sideways
+rolling tilts the axle and its tilt turns the robot as planned. Where the replay meets the
+error the plan promises, a controller that knows the path in advance reaches it on MuJoCo;
+where it does not, the plan leans on what the car model leaves out.
 """
 
 from __future__ import annotations
@@ -36,7 +43,13 @@ import numpy as np
 
 from .base import AxisModel, check_real
 
-__all__ = ["car_model", "car_optimal_tracking", "inertial_acceleration", "sustained_acceleration"]
+__all__ = [
+    "car_model",
+    "car_optimal_tracking",
+    "inertial_acceleration",
+    "replay_in_mujoco",
+    "sustained_acceleration",
+]
 
 
 def sustained_acceleration(params=None, max_pendulum: float = math.radians(45.0)) -> float:
@@ -192,4 +205,87 @@ def car_optimal_tracking(
         "rms_m": float(np.sqrt(np.mean(err**2))),
         "max_acceleration": a_max,
         "solver_status": status,
+    }
+
+
+def replay_in_mujoco(
+    result: dict,
+    trajectory,
+    control_dt: float,
+    params=None,
+    settle_time: float = 3.0,
+) -> dict:
+    """Replay a :func:`car_optimal_tracking` solution on the MuJoCo robot.
+
+    Parameters
+    ----------
+    result : dict
+        A solution of :func:`car_optimal_tracking` on ``trajectory``'s positions at
+        ``t_k = k control_dt``.
+    trajectory : Trajectory
+        The reference the solution tracks (its env task).
+    control_dt : float
+        The solution's grid (s), also the replay's control period.
+    params : SphereParams or dict or None
+        The robot (default: the paper's), as the solution was made for.
+    settle_time : float
+        The error is scored from this time (s) on.
+
+    Returns
+    -------
+    dict
+        ``rms_after_settle_m`` (the env's tracking error; ``inf`` if the episode ended before
+        ``settle_time``), ``rms_m``, ``final_error_m``, ``max_tilt_rad`` (the axle's largest
+        tilt) and ``ended_early`` (MuJoCo unstable).
+    """
+    import gymnasium as gym
+
+    import sphere_env  # noqa: F401  (registers the ids)
+
+    from .lqr import LQR
+
+    control_dt = check_real(control_dt, "control_dt")
+    state = np.asarray(result["state"], dtype=float)
+    steps = len(state) - 1
+    h, v, u = state[:, 2], state[:, 3], state[:, 5]
+    # the plan's ground velocity, and its acceleration by central differences
+    velocity = np.stack([-v * np.sin(h) + u * np.cos(h), v * np.cos(h) + u * np.sin(h)], axis=1)
+    acceleration = np.gradient(velocity, control_dt, axis=0)
+    kwargs = {} if params is None else {"params": params}
+    env = gym.make(
+        "SphereRoll3D-v1",
+        task=trajectory,
+        control_dt=control_dt,
+        episode_time=steps * control_dt,
+        **kwargs,
+    )
+    policy = LQR(control_dt, params)
+    obs, info = env.reset(seed=0)
+    errors, tilts, ended = [info["tracking_error"]], [abs(info["axle_tilt"])], False
+    for k in range(steps):
+        heading = info["heading"]
+        cos, sin = math.cos(heading), math.sin(heading)
+        to_heading = np.array([[cos, sin], [-sin, cos]])  # ground -> heading frame (x' axle)
+        virtual = obs.copy()
+        virtual[0:2] = to_heading @ (state[k, :2] - info["position"])
+        virtual[2:4] = to_heading @ velocity[k] - obs[6:8]
+        virtual[4:6] = to_heading @ acceleration[k]
+        action, _ = policy.predict(virtual)
+        obs, _, terminated, truncated, info = env.step(action)
+        errors.append(info["tracking_error"])
+        tilts.append(abs(info["axle_tilt"]))
+        if terminated:
+            ended = True
+            break
+        if truncated:
+            break
+    env.close()
+    err = np.asarray(errors)
+    late = err[np.arange(len(err)) * control_dt >= settle_time]  # as the follower study
+    return {
+        "rms_after_settle_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.inf,
+        "rms_m": float(np.sqrt(np.mean(err**2))),
+        "final_error_m": float(err[-1]),
+        "max_tilt_rad": float(max(tilts)),
+        "ended_early": ended,
     }

@@ -16,12 +16,14 @@ A path whose best reachable error is above 5 cm gets the target "within 1.2x of 
 instead: for every random line and circle and every robot, the study solves the car model's
 trajectory optimization (:func:`baselines.car_optimum.car_optimal_tracking`, the whole
 reference known in advance, on a 0.1 s grid, the follower's 40 deg tilt bound) and reports its
-RMS after 3 s next to each policy's.
+RMS after 3 s next to each policy's. It checks each solution on MuJoCo: the plan replayed on
+every robot that shares its car model (:func:`baselines.car_optimum.replay_in_mujoco`), its
+RMS after 3 s and largest axle tilt reported beside the optimum.
 
 It writes ``targets.md`` (episodes meeting all targets per task, and the medians),
-``optimum.md`` (per episode: the car-model optimum and the follower's error), ``runs.csv``
-(one row per episode, with the start direction of the reference relative to the rolling
-direction and the optimum) into ``--out`` (default ``runs/follower3d``).
+``optimum.md`` (per episode: the car-model optimum, its replay and the follower's error),
+``runs.csv`` (one row per episode, with the start direction of the reference relative to the
+rolling direction, the optimum and its replay) into ``--out`` (default ``runs/follower3d``).
 """
 
 from __future__ import annotations
@@ -71,7 +73,8 @@ def run_batch(
     optimum: dict | None = None,
 ) -> list[dict]:
     """One episode per seed in the vector env; the per-episode figures the targets need
-    (``optimum`` maps a path's seed to its car-model optimum, which its target then heeds)."""
+    (``optimum`` maps a path's seed to its car-model optimum, which its target then heeds,
+    and that plan's replay on this robot: ``{"optimum": m, "replay": (m, deg)}``)."""
     task_arg = task_argument(task)
     records = run_vector(
         env_id, control_dt, task, seeds, policy, {"params": params}, ("axle_tilt", "slip_speed")
@@ -93,7 +96,10 @@ def run_batch(
             "ended_early": rec["nonfinite"],  # the 3D env ends an episode only then
         }
         if optimum is not None:
-            row["car_optimum_rms_after_3s_m"] = optimum[int(seed)]
+            row["car_optimum_rms_after_3s_m"] = optimum[int(seed)]["optimum"]
+            replay_rms, replay_tilt = optimum[int(seed)]["replay"]
+            row["car_optimum_replayed_rms_after_3s_m"] = replay_rms
+            row["car_optimum_replayed_max_tilt_deg"] = replay_tilt
         row["meets_targets"] = meets_targets(row, task)
         rows.append(row)
     return rows
@@ -117,9 +123,12 @@ def _start_direction(task, seed: int) -> float:
     return float(np.degrees(np.arctan2(direction[0], direction[1])))
 
 
-def car_optimum(robot: str, task: str, seeds) -> list[float]:
-    """RMS error after 3 s (m) of the car model's best tracking of each seed's path."""
-    from baselines.car_optimum import car_optimal_tracking
+def car_optimum(robot: str, task: str, seeds, replay_robots=()) -> list[dict]:
+    """Per seed: the RMS error after 3 s (m) of the car model's best tracking of its path
+    (``optimum``) and, for each robot of ``replay_robots`` (which share ``robot``'s car
+    model), that plan replayed on its MuJoCo model (``replay``: robot -> RMS after 3 s, max
+    tilt in deg; :func:`baselines.car_optimum.replay_in_mujoco`)."""
+    from baselines.car_optimum import car_optimal_tracking, replay_in_mujoco
     from sphere_env.trajectories import evaluate
 
     out = []
@@ -130,7 +139,13 @@ def car_optimum(robot: str, task: str, seeds) -> list[float]:
         result = car_optimal_tracking(
             reference, OPTIMUM_DT, ROBOTS[robot] or None, settle_time=SETTLE_TIME
         )
-        out.append(result["rms_after_settle_m"])
+        replay = {}
+        for other in replay_robots:
+            check = replay_in_mujoco(
+                result, trajectory, OPTIMUM_DT, ROBOTS[other] or None, settle_time=SETTLE_TIME
+            )
+            replay[other] = (check["rms_after_settle_m"], math.degrees(check["max_tilt_rad"]))
+        out.append({"optimum": result["rms_after_settle_m"], "replay": replay})
     return out
 
 
@@ -175,22 +190,29 @@ def run(
     (:func:`studies.common.parallel.run_map`)."""
     from baselines.car_optimum import car_model
 
-    # one solve per car model: robots that share radius and acceleration share the optimum
+    # one solve per car model: robots that share radius and acceleration share the optimum;
+    # each robot replays it on its own MuJoCo model
     model_of = {robot: car_model(ROBOTS[robot] or None) for robot in robots}
-    first_of = {}
+    first_of, sharing = {}, {}
     for robot in robots:
         first_of.setdefault(model_of[robot], robot)
+        sharing.setdefault(model_of[robot], []).append(robot)
     paths = [
-        (robot, task, list(seeds)) for robot in first_of.values() for task in ("line", "circle")
+        (robot, task, list(seeds), sharing[model])
+        for model, robot in first_of.items()
+        for task in ("line", "circle")
     ]
     solved = {
         (robot, task): dict(zip(seeds, values, strict=True))
-        for (robot, task, _), values in zip(
+        for (robot, task, _, _), values in zip(
             paths, run_map(car_optimum, paths, jobs, scheduler), strict=True
         )
     }
     optimum = {
-        (robot, task): solved[first_of[model_of[robot]], task]
+        (robot, task): {
+            seed: {"optimum": value["optimum"], "replay": value["replay"][robot]}
+            for seed, value in solved[first_of[model_of[robot]], task].items()
+        }
         for robot in robots
         for task in ("line", "circle")
     }
@@ -205,8 +227,8 @@ def run(
 
 
 def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
-    """Per path episode of the paper's robot: the car-model optimum and ``policy``'s error
-    (RMS after 3 s, mm) at each control period."""
+    """Per path episode of the paper's robot: the car-model optimum, its replay on MuJoCo and
+    ``policy``'s error (RMS after 3 s, mm) at each control period."""
     mine = [r for r in rows if r["policy"] == policy and r["robot"] == "paper's robot"]
     dts = sorted({r["control_dt"] for r in mine})
     body = []
@@ -225,12 +247,25 @@ def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
                     str(seed),
                     f"{first['start_direction_deg']:.0f}",
                     f"{first['car_optimum_rms_after_3s_m'] * 1e3:.1f}",
+                    _replayed(first),
                     f"{path_target(first) * 1e3:.0f}",
                     *cells,
                 ]
             )
-    header = ["task", "seed", "start direction (deg)", "car-model optimum (mm)", "target (mm)"]
+    header = [
+        "task",
+        "seed",
+        "start direction (deg)",
+        "car-model optimum (mm)",
+        "replayed on MuJoCo: mm (max tilt deg)",
+        "target (mm)",
+    ]
     return reports.markdown_grid([*header, *(f"{policy} at {dt:g} s (mm)" for dt in dts)], body)
+
+
+def _replayed(row: dict) -> str:
+    rms, tilt = row["car_optimum_replayed_rms_after_3s_m"], row["car_optimum_replayed_max_tilt_deg"]
+    return f"{rms * 1e3:.0f} ({tilt:.0f})" if math.isfinite(rms) else f"ended early ({tilt:.0f})"
 
 
 def summary_table(rows: list[dict]) -> str:
@@ -318,8 +353,9 @@ def main(argv=None) -> int:
             "RMS error after 3 s on SphereRoll3D-v1's random lines and circles (seeds as run), "
             "the paper's robot. The optimum is the car model's trajectory optimization with "
             "the whole path known in advance (tilt within 40 deg; the centre's acceleration, "
-            "a turn's included, within the pendulum's 45 deg steady state); a path's target "
-            "is 5 cm, or 1.2x an optimum above that (* = a target missed).\n\n"
+            "a turn's included, within the pendulum's 45 deg steady state); its replay is that "
+            "plan tracked on MuJoCo by SphereRoll3D-v1's LQR, the plan as its reference. A "
+            "path's target is 5 cm, or 1.2x an optimum above that (* = a target missed).\n\n"
             + optimum_table(rows)
             + "\n"
         )

@@ -92,3 +92,46 @@ def test_path_obeys_the_car_model_and_the_bounds():
     assert max(turn_part) > 0.2 * a_max
     assert np.abs(result["state"][:, 4]).max() <= max_tilt * (1 + 1e-6)
     assert result["rms_after_settle_m"] < 0.01  # 2 s are enough to turn onto this line
+
+
+def _line_across_the_axle(dt: float, seconds: float):
+    from sphere_env.trajectories import Line, evaluate
+
+    trajectory = Line((0.1, 0.0))  # along the axle: the robot must turn 90 deg onto it
+    times = np.arange(round(seconds / dt) + 1) * dt
+    return trajectory, times, np.array([evaluate(trajectory, t)[:2] for t in times])
+
+
+def test_plan_across_the_axle_replays_on_mujoco():
+    """MuJoCo, a second model of the robot, follows the car model's plan onto a line that runs
+    along the axle: the turn it makes by rolling sideways and then forward on the tilted axle
+    is the one the car model predicts, within 2 cm after 3 s and the tilt near its bound."""
+    pytest.importorskip("mujoco")
+    from baselines.car_optimum import replay_in_mujoco
+
+    dt = 0.1
+    trajectory, _, reference = _line_across_the_axle(dt, 10.0)
+    result = car_optimal_tracking(reference, dt)
+    replay = replay_in_mujoco(result, trajectory, dt)
+    assert result["rms_after_settle_m"] < 0.002
+    assert replay["rms_after_settle_m"] < 0.02
+    assert replay["max_tilt_rad"] < math.radians(45.0)
+    assert not replay["ended_early"]
+
+
+def test_replay_exposes_a_plan_the_robot_cannot_follow():
+    """A "plan" that rolls sideways along the same line without turning (the axle would tilt
+    by 5 rad) is not followed: the replay reports the axle near vertical and the robot far off."""
+    pytest.importorskip("mujoco")
+    from baselines.car_optimum import replay_in_mujoco
+
+    dt = 0.1
+    trajectory, times, reference = _line_across_the_axle(dt, 10.0)
+    radius = LQR(dt).params.radius
+    state = np.zeros((len(times), 6))
+    state[:, :2] = reference
+    state[:, 4] = -0.1 * times / radius  # tilt = -(sideways distance) / R
+    state[:, 5] = 0.1
+    replay = replay_in_mujoco({"state": state}, trajectory, dt)
+    assert replay["max_tilt_rad"] > math.radians(60.0)
+    assert replay["rms_after_settle_m"] > 0.2

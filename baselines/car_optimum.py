@@ -241,11 +241,23 @@ def replay_in_mujoco(
     import gymnasium as gym
 
     import sphere_env  # noqa: F401  (registers the ids)
+    from sphere_env.checks import nonnegative
 
     from .lqr import LQR
 
     control_dt = check_real(control_dt, "control_dt")
-    state = np.asarray(result["state"], dtype=float)
+    settle_time = nonnegative(settle_time, "settle_time")
+    try:
+        state = np.asarray(result["state"], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        state = None
+    if state is None or state.ndim != 2 or state.shape[0] < 2 or state.shape[1] != 6:
+        raise ValueError(
+            "result must be a car_optimal_tracking solution: its 'state' of shape (N + 1, 6), "
+            "N >= 1"
+        )
+    if not np.all(np.isfinite(state)):
+        raise ValueError("result's 'state' must be finite")
     steps = len(state) - 1
     h, v, u = state[:, 2], state[:, 3], state[:, 5]
     # the plan's ground velocity, and its acceleration by central differences
@@ -280,12 +292,13 @@ def replay_in_mujoco(
         if truncated:
             break
     env.close()
-    err = np.asarray(errors)
+    # an unstable MuJoCo step may leave non-finite figures: they count as an unbounded error
+    err = np.nan_to_num(np.asarray(errors), nan=math.inf)
     late = err[np.arange(len(err)) * control_dt >= settle_time]  # as the follower study
     return {
         "rms_after_settle_m": float(np.sqrt(np.mean(late**2))) if len(late) else math.inf,
         "rms_m": float(np.sqrt(np.mean(err**2))),
         "final_error_m": float(err[-1]),
-        "max_tilt_rad": float(max(tilts)),
+        "max_tilt_rad": float(np.max(np.nan_to_num(np.asarray(tilts), nan=math.pi / 2))),
         "ended_early": ended,
     }

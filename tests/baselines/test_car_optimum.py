@@ -135,3 +135,23 @@ def test_replay_exposes_a_plan_the_robot_cannot_follow():
     replay = replay_in_mujoco({"state": state}, trajectory, dt)
     assert replay["max_tilt_rad"] > math.radians(60.0)
     assert replay["rms_after_settle_m"] > 0.2
+
+
+@pytest.mark.parametrize(
+    "result, kwargs, match",
+    [
+        ({}, {}, "result must be"),
+        ({"state": np.zeros((5, 4))}, {}, "result must be"),
+        ({"state": np.full((5, 6), np.nan)}, {}, "must be finite"),
+        ({"state": np.zeros((5, 6))}, {"settle_time": -1.0}, "settle_time must be in"),
+        ({"state": np.zeros((5, 6))}, {"control_dt": 0.0}, "control_dt must be in"),
+    ],
+)
+def test_replay_rejects_bad_input(result, kwargs, match):
+    pytest.importorskip("mujoco")
+    from baselines.car_optimum import replay_in_mujoco
+    from sphere_env.trajectories import Line
+
+    args = {"control_dt": 0.1, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        replay_in_mujoco(result, Line((0.1, 0.0)), **args)

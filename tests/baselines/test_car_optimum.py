@@ -115,7 +115,7 @@ def test_plan_across_the_axle_replays_on_mujoco():
     replay = replay_in_mujoco(result, trajectory, dt)
     assert result["rms_after_settle_m"] < 0.002
     assert replay["rms_after_settle_m"] < 0.02
-    assert replay["max_tilt_rad"] < math.radians(45.0)
+    assert math.radians(30.0) < replay["max_tilt_rad"] < math.radians(45.0)
     assert not replay["ended_early"]
 
 

@@ -272,26 +272,26 @@ def replay_in_mujoco(
         **kwargs,
     )
     policy = LQR(control_dt, params)
-    obs, info = env.reset(seed=0)
-    errors, tilts, ended = [info["tracking_error"]], [abs(info["axle_tilt"])], False
-    for k in range(steps):
-        heading = info["heading"]
-        cos, sin = math.cos(heading), math.sin(heading)
-        to_heading = np.array([[cos, sin], [-sin, cos]])  # ground -> heading frame (x' axle)
-        virtual = obs.copy()
-        virtual[0:2] = to_heading @ (state[k, :2] - info["position"])
-        virtual[2:4] = to_heading @ velocity[k] - obs[6:8]
-        virtual[4:6] = to_heading @ acceleration[k]
-        action, _ = policy.predict(virtual)
-        obs, _, terminated, truncated, info = env.step(action)
-        errors.append(info["tracking_error"])
-        tilts.append(abs(info["axle_tilt"]))
-        if terminated:
-            ended = True
-            break
-        if truncated:
-            break
-    env.close()
+    try:
+        obs, info = env.reset(seed=0)
+        errors, tilts, ended = [info["tracking_error"]], [abs(info["axle_tilt"])], False
+        for k in range(steps):
+            heading = info["heading"]
+            cos, sin = math.cos(heading), math.sin(heading)
+            to_heading = np.array([[cos, sin], [-sin, cos]])  # ground -> heading frame (x' axle)
+            virtual = obs.copy()
+            virtual[0:2] = to_heading @ (state[k, :2] - info["position"])
+            virtual[2:4] = to_heading @ velocity[k] - obs[6:8]
+            virtual[4:6] = to_heading @ acceleration[k]
+            action, _ = policy.predict(virtual)
+            obs, _, terminated, truncated, info = env.step(action)
+            errors.append(info["tracking_error"])
+            tilts.append(abs(info["axle_tilt"]))
+            if terminated or truncated:
+                ended = bool(terminated)  # the 3D env terminates only when MuJoCo fails
+                break
+    finally:
+        env.close()
     # an unstable MuJoCo step may leave non-finite figures: they count as an unbounded error
     err = np.nan_to_num(np.asarray(errors), nan=math.inf)
     late = err[np.arange(len(err)) * control_dt >= settle_time]  # as the follower study

@@ -102,6 +102,7 @@ def _line_across_the_axle(dt: float, seconds: float):
     return trajectory, times, np.array([evaluate(trajectory, t)[:2] for t in times])
 
 
+@pytest.mark.slow
 def test_plan_across_the_axle_replays_on_mujoco():
     """MuJoCo, a second model of the robot, follows the car model's plan onto a line that runs
     along the axle: the turn it makes by rolling sideways and then forward on the tilted axle

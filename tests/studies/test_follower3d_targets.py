@@ -29,3 +29,27 @@ def test_target_study_matches_single_env_rollouts():
         ]
     )
     assert "| F | 0.1 | r | 2/2" in table
+
+
+@pytest.mark.slow
+def test_optimum_is_replayed_on_each_robot_that_shares_it():
+    """The study's car optimum of a path equals baselines' own solve, and its replay is made
+    on each sharing robot's own MuJoCo model (a lighter robot follows the plan differently)."""
+    pytest.importorskip("casadi")
+    import numpy as np
+
+    from baselines.car_optimum import car_model, car_optimal_tracking, replay_in_mujoco
+    from sphere_env.trajectories import evaluate
+
+    robots = ["paper's robot", "masses -20 %"]
+    assert car_model(follower3d.ROBOTS[robots[1]]) == car_model(None)  # one shared solve
+    (study,) = follower3d.car_optimum(robots[0], "line", [1], robots)
+    trajectory, episode_time = follower3d._path("line", 1)
+    times = np.arange(round(episode_time / 0.1) + 1) * 0.1
+    reference = np.array([evaluate(trajectory, t)[:2] for t in times])
+    result = car_optimal_tracking(reference, 0.1, settle_time=3.0)
+    assert study["optimum"] == pytest.approx(result["rms_after_settle_m"], rel=1e-9)
+    for robot in robots:
+        replay = replay_in_mujoco(result, trajectory, 0.1, follower3d.ROBOTS[robot] or None)
+        assert study["replay"][robot][0] == pytest.approx(replay["rms_after_settle_m"], rel=1e-9)
+    assert study["replay"][robots[0]][0] != study["replay"][robots[1]][0]

@@ -57,10 +57,10 @@ import numpy as np
 from .base import BasePolicy, check_real, decode, weight_vector
 from .lqr import LQR, lqr_gain, zero_order_hold
 
-__all__ = ["PathFollower3D"]
+__all__ = ["MOVING_SPEED", "PathFollower3D"]
 
-# Below this reference speed (m/s) the reference counts as a fixed target.
-_MOVING = 0.02
+#: Below this reference speed (m/s) the reference counts as a fixed target.
+MOVING_SPEED = 0.02
 
 
 class PathFollower3D(BasePolicy):
@@ -234,7 +234,7 @@ class PathFollower3D(BasePolicy):
         ex, ey = o[:, 0], o[:, 1]
         vrx, vry = vx + o[:, 2], vy + o[:, 3]
         speed_ref = np.hypot(vrx, vry)
-        moving = speed_ref > _MOVING
+        moving = speed_ref > MOVING_SPEED
         ux, uy = vrx / np.maximum(speed_ref, 1e-9), vry / np.maximum(speed_ref, 1e-9)
 
         # fixed target: pursue it; roll away first when it is inside the turning circle
@@ -329,7 +329,7 @@ class PathFollower3D(BasePolicy):
         radius = self.radius
         vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
         ax, ay = o[:, 4], o[:, 5]
-        speed = np.maximum(np.hypot(vrx, vry), _MOVING)
+        speed = np.maximum(np.hypot(vrx, vry), MOVING_SPEED)
         omega = (vrx * ay - vry * ax) / speed**2  # the reference's turn rate, counterclockwise
         # the point lookahead m past the robot's foot on the path, which lies along m behind
         # the reference

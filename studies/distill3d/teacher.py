@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from baselines.follower3d import MOVING_SPEED
 from sphere_env.checks import positive
 
-__all__ = ["MOVING_SPEED", "NearPathTeacher"]
-
-#: A reference slower than this (m/s) counts as a fixed target.
-MOVING_SPEED = 0.02
+__all__ = ["NearPathTeacher"]
 
 
 class NearPathTeacher:
@@ -49,7 +47,8 @@ class NearPathTeacher:
             self.follower_view(observation), follower_state, episode_start
         )
         agent_action, agent_state = self.agent.predict(observation, agent_state, episode_start)
-        # reference velocity = velocity error + own velocity (entries 2-3 and 6-7)
+        # reference velocity = velocity error + own velocity (entries 2-3 and 6-7); moving as
+        # the follower counts it
         speed = np.hypot(*(observation[:, 2:4] + observation[:, 6:8]).T)
         error = np.hypot(observation[:, 0], observation[:, 1])
         on_path = (speed > MOVING_SPEED) & (error < self.radius)

@@ -30,7 +30,8 @@ def test_distill_cli_bad_arguments_are_one_line_errors(tmp_path, capsys, extra, 
 def test_near_path_teacher_takes_the_follower_only_near_a_moving_reference():
     from agents import load_pretrained
     from baselines import LQR
-    from studies.distill3d.teacher import MOVING_SPEED, NearPathTeacher
+    from baselines.follower3d import MOVING_SPEED
+    from studies.distill3d.teacher import NearPathTeacher
 
     # two policies whose actions differ: the decoupled LQR on v1's 14 entries, and the
     # shipped memoryless SphereRoll3D-v2 agent on all 15

@@ -193,13 +193,12 @@ def run(
     # one solve per car model: robots that share radius and acceleration share the optimum;
     # each robot replays it on its own MuJoCo model
     model_of = {robot: car_model(ROBOTS[robot] or None) for robot in robots}
-    first_of, sharing = {}, {}
+    sharing = {}  # car model -> its robots, the first of which solves
     for robot in robots:
-        first_of.setdefault(model_of[robot], robot)
         sharing.setdefault(model_of[robot], []).append(robot)
     paths = [
-        (robot, task, list(seeds), sharing[model])
-        for model, robot in first_of.items()
+        (group[0], task, list(seeds), group)
+        for group in sharing.values()
         for task in ("line", "circle")
     ]
     solved = {
@@ -211,7 +210,7 @@ def run(
     optimum = {
         (robot, task): {
             seed: {"optimum": value["optimum"], "replay": value["replay"][robot]}
-            for seed, value in solved[first_of[model_of[robot]], task].items()
+            for seed, value in solved[sharing[model_of[robot]][0], task].items()
         }
         for robot in robots
         for task in ("line", "circle")

@@ -139,8 +139,11 @@ class PathFollower3D(BasePolicy):
         # tilt error over tilt_time, at most max_tilt_rate; tilt error clipped to max_tilt_step
         self.tilt_margin = min(np.radians(10.0), 0.25 * self.max_tilt)
         self.tilt_time, self.max_tilt_rate, self.max_tilt_step = 0.3, 0.5, 0.1
-        # pursuit speed (s, m/s, m/s^2), and the drive's speed-error cap on a moving reference
-        self.catch_time, self.max_speed, self.max_lateral_accel = 1.0, 0.4, 0.3
+        # pursuit speed (s, m/s), and the drive's speed-error cap on a moving reference
+        self.catch_time, self.max_speed = 1.0, 0.4
+        # a turn's lateral acceleration (m/s^2): lower at long periods, where the lean loop on
+        # a tilted axle can run away in fast turns (the larger shell at 0.15 s)
+        self.max_lateral_accel = float(np.interp(self.control_dt, [0.1, 0.15], [0.55, 0.3]))
         self.max_speed_error = 0.2
         # the cap on the error of a robot faster than wanted is looser: at max_speed_error the
         # along-track error's pull outweighed it and the robot sped up past the reference until

@@ -33,7 +33,9 @@ Three laws, chosen per robot and step:
   the reference's velocity and acceleration define), until the heading error, the lateral
   error and the tilt are back below ``leave_heading``, ``leave_lateral`` and
   ``max_tilt - 2 tilt_guard``. Its tilt is pure pursuit's, bounded by
-  ``max_tilt - tilt_margin``, reached at no more than ``max_tilt_rate`` by a stiffer lean
+  ``max_tilt - tilt_margin`` and by the tilt whose turn at the robot's rolling speed has a
+  lateral acceleration of ``fast_turn_factor * max_lateral_accel`` (a fast robot turns less
+  rather than brake on a tilted axle), reached at no more than ``max_tilt_rate`` by a stiffer lean
   LQR (``tilt_lqr``) with the turn's sideways acceleration fed forward. Its speed is the
   reference's plus the along-track error over ``catch_time``, at most ``max_speed`` (or the
   reference's speed plus ``catch_margin``, if that is more: a reference faster than
@@ -144,6 +146,10 @@ class PathFollower3D(BasePolicy):
         # a turn's lateral acceleration (m/s^2): lower at long periods, where the lean loop on
         # a tilted axle can run away in fast turns (the larger shell at 0.15 s)
         self.max_lateral_accel = float(np.interp(self.control_dt, [0.1, 0.15], [0.55, 0.3]))
+        # a fast robot turns less instead of braking (braking on a tilted axle swings the drive
+        # pendulum over): the pursuit's tilt is also at most the one whose turn at the rolling
+        # speed has a lateral acceleration of fast_turn_factor * max_lateral_accel
+        self.fast_turn_factor = 1.5
         self.max_speed_error = 0.2
         # the cap on the error of a robot faster than wanted is looser: at max_speed_error the
         # along-track error's pull outweighed it and the robot sped up past the reference until
@@ -350,7 +356,10 @@ class PathFollower3D(BasePolicy):
         kappa = 2.0 * px / np.maximum(px * px + py * py, 0.05**2)
         tightest = np.tan(self.max_tilt - self.tilt_margin) / radius
         kappa = np.where(direction * py < 0.0, np.where(px >= 0.0, 1.0, -1.0) * tightest, kappa)
-        bound = self.max_tilt - self.tilt_margin
+        fast_turn = self.fast_turn_factor * self.max_lateral_accel * radius
+        bound = np.minimum(
+            self.max_tilt - self.tilt_margin, np.arctan(fast_turn / np.maximum(o[:, 7] ** 2, 1e-6))
+        )
         target = np.clip(-np.arctan(kappa * radius), -bound, bound)
         fastest = np.maximum(self.max_speed, speed + self.catch_margin)
         wanted = np.clip(speed + along / self.catch_time, 0.0, fastest)

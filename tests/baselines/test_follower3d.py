@@ -138,6 +138,20 @@ def test_tilt_stays_near_max_tilt_and_the_robot_stays_near_the_path(task, contro
     assert not out["terminated"].any() and np.all(out["warnings"] == 0)
 
 
+def test_a_fast_robot_turns_wider_instead_of_braking_on_a_tilted_axle():
+    """Random circles 177 and 198 at 0.15 s (seeds outside the test set): the robot catches
+    up fast with the axle tilted, and braking there to the turn's speed once swung the drive
+    pendulum over (the axle at 77-83 deg). Bounding the pursuit's tilt by the
+    robot's speed keeps the axle within 5 deg of max_tilt and the robot within 1 m."""
+    out = _episodes("circle", 0.15, [177, 198])
+    assert np.all(np.degrees(out["tilt"]) < 40.0 + 5.0), np.degrees(out["tilt"])
+    assert np.all(out["max_error"] < 1.0), out["max_error"]
+    without = PathFollower3D(0.15)
+    without.fast_turn_factor = np.inf  # the bound off: the runaway comes back
+    before = _episodes("circle", 0.15, [177, 198], policy=without)
+    assert np.all(np.degrees(before["tilt"]) > 60.0), np.degrees(before["tilt"])
+
+
 @pytest.mark.parametrize("control_dt", [0.1, 0.15])
 def test_a_circle_faster_than_max_speed_that_starts_along_the_axle(control_dt):
     """A 0.44 m/s circle (above ``max_speed``) whose reference first runs 80 deg off the

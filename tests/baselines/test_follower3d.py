@@ -152,6 +152,22 @@ def test_a_fast_robot_turns_wider_instead_of_braking_on_a_tilted_axle():
     assert np.all(np.degrees(before["tilt"]) > 60.0), np.degrees(before["tilt"])
 
 
+@pytest.mark.parametrize(("control_dt", "seed"), [(0.1, 144), (0.15, 163)])
+def test_a_damped_pursuit_tilt_stops_at_its_target(control_dt, seed):
+    """Random circles outside the test set, the paper's robot: with the pursuit's lean LQR
+    damped on the tilt rate the axle stays within 5 deg of max_tilt and the robot within
+    1 m; with the former weight on the rate (1 instead of 3) the tilt overshoots its target,
+    the axle passes 60 deg and the robot runs away."""
+    out = _episodes("circle", control_dt, [seed])
+    assert np.degrees(out["tilt"][0]) < 40.0 + 5.0, np.degrees(out["tilt"])
+    assert out["max_error"][0] < 1.0, out["max_error"]
+    former = PathFollower3D(control_dt)
+    former.tilt_lqr = LQR(control_dt, state_weights=(30.0, 0.0, 1.0, 0.1))
+    before = _episodes("circle", control_dt, [seed], policy=former)
+    assert np.degrees(before["tilt"][0]) > 60.0, np.degrees(before["tilt"])
+    assert before["max_error"][0] > 1.0, before["max_error"]
+
+
 @pytest.mark.parametrize("control_dt", [0.1, 0.15])
 def test_a_circle_faster_than_max_speed_that_starts_along_the_axle(control_dt):
     """A 0.44 m/s circle (above ``max_speed``) whose reference first runs 80 deg off the

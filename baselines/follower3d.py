@@ -36,7 +36,7 @@ Three laws, chosen per robot and step:
   ``max_tilt - tilt_margin`` and by the tilt whose turn at the robot's rolling speed has a
   lateral acceleration of ``fast_turn_factor * max_lateral_accel`` (a fast robot turns less
   rather than brake on a tilted axle), reached at no more than ``max_tilt_rate`` by a stiffer lean
-  LQR (``tilt_lqr``, damped on the tilt rate so that the tilt stops at its target) with the
+  LQR (``tilt_lqr``, damped on the tilt rate against overshooting the target) with the
   turn's sideways acceleration fed forward. Its speed is the
   reference's plus the along-track error over ``catch_time``, at most ``max_speed`` (or the
   reference's speed plus ``catch_margin``, if that is more: a reference faster than
@@ -107,8 +107,8 @@ class PathFollower3D(BasePolicy):
     ):
         self.control_dt = check_real(control_dt, "control_dt")
         self.lqr = LQR(self.control_dt, params)
-        # the pursuit's lean axis: stiff on the tilt, and damped on its rate, so that the tilt
-        # stops at its target rather than overshoot past max_tilt (chosen on tuning seeds)
+        # the pursuit's lean axis: stiff on the tilt and damped on its rate, against a tilt
+        # that overshoots its target past max_tilt (the rate's weight chosen on tuning seeds)
         self.tilt_lqr = LQR(self.control_dt, params, state_weights=(30.0, 0.0, 3.0, 0.1))
         self.axis_model = self.lqr.axis_model
         self.params = self.lqr.params

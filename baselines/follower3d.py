@@ -357,12 +357,11 @@ class PathFollower3D(BasePolicy):
         px = o[:, 0] + s * vrx - c * vry
         py = o[:, 1] + s * vry + c * vrx
         kappa = 2.0 * px / np.maximum(px * px + py * py, 0.05**2)
-        tightest = np.tan(self.max_tilt - self.tilt_margin) / radius
+        largest_tilt = self.max_tilt - self.tilt_margin
+        tightest = np.tan(largest_tilt) / radius
         kappa = np.where(direction * py < 0.0, np.where(px >= 0.0, 1.0, -1.0) * tightest, kappa)
         fast_turn = self.fast_turn_factor * self.max_lateral_accel * radius
-        bound = np.minimum(
-            self.max_tilt - self.tilt_margin, np.arctan(fast_turn / np.maximum(o[:, 7] ** 2, 1e-6))
-        )
+        bound = np.minimum(largest_tilt, np.arctan(fast_turn / np.maximum(o[:, 7] ** 2, 1e-6)))
         target = np.clip(-np.arctan(kappa * radius), -bound, bound)
         fastest = np.maximum(self.max_speed, speed + self.catch_margin)
         wanted = np.clip(speed + along / self.catch_time, 0.0, fastest)

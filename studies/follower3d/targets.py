@@ -18,10 +18,15 @@ trajectory optimization (:func:`baselines.car_optimum.car_optimal_tracking`, the
 reference known in advance, on a 0.1 s grid, the follower's 40 deg tilt bound) and reports its
 RMS after 3 s next to each policy's. It checks each solution on MuJoCo: the plan replayed on
 every robot that shares its car model (:func:`baselines.car_optimum.replay_in_mujoco`), its
-RMS after 3 s and largest axle tilt reported beside the optimum.
+RMS after 3 s and largest axle tilt reported beside the optimum. For the paper's robot it also
+asks MuJoCo itself at 0.1 s: :func:`baselines.mujoco_optimum.mujoco_sampling_tracking` tracks
+each path by sampling-based predictive control on the MuJoCo model, the path known in advance,
+and the error it reaches is reachable (an upper bound on the best tracking, where the car
+model's is an optimistic one).
 
 It writes ``targets.md`` (episodes meeting all targets per task, and the medians),
-``optimum.md`` (per episode: the car-model optimum, its replay and the follower's error),
+``optimum.md`` (per episode: the car-model optimum, its replay, the MuJoCo bound and the
+follower's error),
 ``runs.csv`` (one row per episode, with the start direction of the reference relative to the
 rolling direction, the optimum and its replay) into ``--out`` (default ``runs/follower3d``).
 """
@@ -61,6 +66,10 @@ MAX_STEP_ERROR, MAX_PATH_RMS, MAX_PAPER_RMS = 0.05, 0.05, 0.02
 MAX_TILT_DEG, MAX_SLIP, SETTLE_TIME = 60.0, 1e-3, 3.0
 #: A path's target is at least this factor times its car-model optimum; the optimum's grid (s).
 OPTIMUM_FACTOR, OPTIMUM_DT = 1.2, 0.1
+#: The robot and control period (s) of the MuJoCo tracking bound (a costly search per path).
+BOUND_ROBOT, BOUND_DT = "paper's robot", 0.1
+#: The longer search, where the default one stays above the path target.
+LONG_SEARCH = {"horizon": 1.5, "samples": 32, "iterations": 3}
 
 
 def run_batch(
@@ -149,6 +158,26 @@ def car_optimum(robot: str, task: str, seeds, replay_robots=()) -> list[dict]:
     return out
 
 
+def mujoco_bound(task: str, seed: int) -> dict:
+    """The paper's robot's path ``seed`` tracked on MuJoCo with the path known
+    (:func:`baselines.mujoco_optimum.mujoco_sampling_tracking` at ``BOUND_DT``): its RMS
+    after 3 s (m) and largest axle tilt (deg). Where the default search stays above 5 cm, a
+    longer one (``LONG_SEARCH``) runs too, and the better of the two counts."""
+    from baselines.mujoco_optimum import mujoco_sampling_tracking
+
+    params = ROBOTS[BOUND_ROBOT] or None
+    best = None
+    for search in ({}, LONG_SEARCH):
+        result = mujoco_sampling_tracking(
+            task, seed, BOUND_DT, params, settle_time=SETTLE_TIME, **search
+        )
+        if best is None or result["rms_after_settle_m"] < best["rms_after_settle_m"]:
+            best = result
+        if best["rms_after_settle_m"] < MAX_PATH_RMS:
+            break
+    return {"rms": best["rms_after_settle_m"], "tilt": math.degrees(best["max_tilt_rad"])}
+
+
 def path_target(row: dict) -> float:
     """The RMS after 3 s (m) a path must stay under: 5 cm, or 1.2x an optimum above that."""
     return max(MAX_PATH_RMS, OPTIMUM_FACTOR * row.get("car_optimum_rms_after_3s_m", 0.0))
@@ -222,7 +251,16 @@ def run(
         for robot in robots
         for task in TASKS
     ]
-    return [row for rows in run_map(run_cell, work, jobs, scheduler) for row in rows]
+    rows = [row for rows in run_map(run_cell, work, jobs, scheduler) for row in rows]
+    if "Follower3D" in policies and BOUND_ROBOT in robots:  # what optimum.md shows
+        bounded = [(task, seed) for task in ("line", "circle") for seed in seeds]
+        bound = dict(zip(bounded, run_map(mujoco_bound, bounded, jobs, scheduler), strict=True))
+        for row in rows:
+            key = (row["task"], row["seed"])
+            if row["robot"] == BOUND_ROBOT and key in bound:
+                row["mujoco_bound_rms_after_3s_m"] = bound[key]["rms"]
+                row["mujoco_bound_max_tilt_deg"] = bound[key]["tilt"]
+    return rows
 
 
 def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
@@ -247,6 +285,7 @@ def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
                     f"{first['start_direction_deg']:.0f}",
                     f"{first['car_optimum_rms_after_3s_m'] * 1e3:.1f}",
                     _replayed(first),
+                    _bounded(first),
                     f"{path_target(first) * 1e3:.0f}",
                     *cells,
                 ]
@@ -257,6 +296,7 @@ def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
         "start direction (deg)",
         "car-model optimum (mm)",
         "replayed on MuJoCo: mm (max tilt deg)",
+        f"MuJoCo, path known, at {BOUND_DT:g} s: mm (max tilt deg)",
         "target (mm)",
     ]
     return reports.markdown_grid([*header, *(f"{policy} at {dt:g} s (mm)" for dt in dts)], body)
@@ -264,6 +304,13 @@ def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
 
 def _replayed(row: dict) -> str:
     rms, tilt = row["car_optimum_replayed_rms_after_3s_m"], row["car_optimum_replayed_max_tilt_deg"]
+    return f"{rms * 1e3:.0f} ({tilt:.0f})" if math.isfinite(rms) else f"ended early ({tilt:.0f})"
+
+
+def _bounded(row: dict) -> str:
+    if "mujoco_bound_rms_after_3s_m" not in row:
+        return "not run"
+    rms, tilt = row["mujoco_bound_rms_after_3s_m"], row["mujoco_bound_max_tilt_deg"]
     return f"{rms * 1e3:.0f} ({tilt:.0f})" if math.isfinite(rms) else f"ended early ({tilt:.0f})"
 
 
@@ -348,15 +395,18 @@ def main(argv=None) -> int:
     )
     if any(r["policy"] == "Follower3D" and r["robot"] == "paper's robot" for r in rows):
         (out / "optimum.md").write_text(
-            "# The car model's best tracking of each random path, and the follower's\n\n"
+            "# The best tracking of each random path, and the follower's\n\n"
             "RMS error after 3 s on SphereRoll3D-v1's random lines and circles (seeds as run), "
             "the paper's robot. The optimum is the car model's trajectory optimization with "
             "the whole path known in advance (tilt within 40 deg; the centre's acceleration, "
             "a turn's included, within the pendulum's 45 deg steady state); its replay is that "
-            "plan tracked on MuJoCo by SphereRoll3D-v1's LQR, the plan as its reference. A "
-            "path's target is 5 cm, or 1.2x an optimum above that (* = a target missed).\n\n"
-            + optimum_table(rows)
-            + "\n"
+            "plan tracked on MuJoCo by SphereRoll3D-v1's LQR, the plan as its reference. "
+            "'MuJoCo, path known' is sampling-based predictive control on the MuJoCo model "
+            "with the path known (cross-entropy method at each control period of "
+            f"{BOUND_DT:g} s: 16 torque sequences over 1 s refitted twice, and where that stays "
+            "above 5 cm, 32 over 1.5 s refitted three times, the better counting): a real "
+            "MuJoCo episode, so its error is reachable. A path's target is 5 cm, or 1.2x a "
+            "car-model optimum above that (* = a target missed).\n\n" + optimum_table(rows) + "\n"
         )
     print(table)
     return 0

@@ -53,3 +53,34 @@ def test_optimum_is_replayed_on_each_robot_that_shares_it():
         replay = replay_in_mujoco(result, trajectory, 0.1, follower3d.ROBOTS[robot] or None)
         assert study["replay"][robot][0] == pytest.approx(replay["rms_after_settle_m"], rel=1e-9)
     assert study["replay"][robots[0]][0] != study["replay"][robots[1]][0]
+
+
+@pytest.mark.slow
+def test_mujoco_bound_is_baselines_own_search():
+    """The study's MuJoCo bound of a path is baselines' own search, on the study's settle
+    time; a path it meets within 5 cm needs no second search."""
+    import math
+
+    from baselines.mujoco_optimum import mujoco_sampling_tracking
+
+    bound = follower3d.mujoco_bound("line", 2)
+    first = mujoco_sampling_tracking("line", 2, 0.1, settle_time=3.0)
+    assert first["rms_after_settle_m"] < 0.05
+    assert bound["rms"] == first["rms_after_settle_m"]
+    assert bound["tilt"] == pytest.approx(math.degrees(first["max_tilt_rad"]), rel=1e-12)
+
+
+def test_mujoco_bound_runs_the_longer_search_where_the_first_misses(monkeypatch):
+    """Where the default search stays above 5 cm the longer one runs, and the better counts."""
+    import baselines.mujoco_optimum as module
+
+    searches = []
+
+    def search(task, seed, control_dt, params=None, **kwargs):
+        searches.append(kwargs)
+        return {"rms_after_settle_m": 0.08 if len(searches) == 1 else 0.06, "max_tilt_rad": 0.0}
+
+    monkeypatch.setattr(module, "mujoco_sampling_tracking", search)
+    assert follower3d.mujoco_bound("circle", 7) == {"rms": 0.06, "tilt": 0.0}
+    assert len(searches) == 2
+    assert searches[1] == {"settle_time": 3.0, **follower3d.LONG_SEARCH}

@@ -95,8 +95,9 @@ def mujoco_sampling_tracking(
     dict
         ``rms_after_settle_m`` (the env's tracking error over ``t >= settle_time``, ``inf``
         if the episode ended before), ``rms_m``, ``final_error_m``, ``max_tilt_rad`` (the
-        axle's largest tilt), ``actions`` (the env actions applied, shape (N, 2)), ``errors``
-        (the env's tracking error at t = 0 and after each step), ``ended_early`` (MuJoCo unstable).
+        axle's largest tilt), ``actions`` (the env actions applied, float32, shape (N, 2)),
+        ``errors`` (the env's tracking error at t = 0 and after each step), ``ended_early``
+        (MuJoCo unstable).
     """
     import gymnasium as gym
     import mujoco
@@ -172,8 +173,8 @@ def mujoco_sampling_tracking(
             cost = np.where(np.isfinite(cost), cost, np.inf)
             best = candidates[np.argsort(cost)[:elite]]
             mean, spread = best.mean(axis=0), np.maximum(best.std(axis=0), 0.05)
-        action = np.clip(mean[0], -1.0, 1.0)
-        _, _, terminated, truncated, info = env.step(action.astype(np.float32))
+        action = np.clip(mean[0], -1.0, 1.0).astype(np.float32)
+        _, _, terminated, truncated, info = env.step(action)
         actions.append(action)
         errors.append(float(info["tracking_error"]))
         tilts.append(abs(float(info["axle_tilt"])))

@@ -34,7 +34,7 @@ def _replay(task, seed, control_dt, actions, episode_time):
     _, info = env.reset(seed=seed)
     errors, tilts = [info["tracking_error"]], [abs(info["axle_tilt"])]
     for action in actions:
-        _, _, _, _, info = env.step(action.astype(np.float32))
+        _, _, _, _, info = env.step(action)
         errors.append(info["tracking_error"])
         tilts.append(abs(info["axle_tilt"]))
     return np.array(errors), max(tilts)
@@ -46,7 +46,7 @@ def test_the_reported_episode_is_the_env_s_own():
     result = mujoco_sampling_tracking(
         "line", 2, 0.1, episode_time=2.0, samples=8, iterations=1, settle_time=1.0
     )
-    assert result["actions"].shape == (20, 2)
+    assert result["actions"].shape == (20, 2) and result["actions"].dtype == np.float32
     assert np.abs(result["actions"]).max() <= 1.0
     errors, tilt = _replay("line", 2, 0.1, result["actions"], 2.0)
     np.testing.assert_array_equal(errors, result["errors"])

@@ -28,7 +28,8 @@ It writes ``targets.md`` (episodes meeting all targets per task, and the medians
 ``optimum.md`` (per episode: the car-model optimum, its replay, the MuJoCo bound and the
 follower's error),
 ``runs.csv`` (one row per episode, with the start direction of the reference relative to the
-rolling direction, the optimum and its replay) into ``--out`` (default ``runs/follower3d``).
+rolling direction, the optimum, its replay and the MuJoCo bound) into ``--out`` (default
+``runs/follower3d``).
 """
 
 from __future__ import annotations
@@ -302,16 +303,21 @@ def optimum_table(rows: list[dict], policy: str = "Follower3D") -> str:
     return reports.markdown_grid([*header, *(f"{policy} at {dt:g} s (mm)" for dt in dts)], body)
 
 
-def _replayed(row: dict) -> str:
-    rms, tilt = row["car_optimum_replayed_rms_after_3s_m"], row["car_optimum_replayed_max_tilt_deg"]
+def _episode_cell(rms: float, tilt: float) -> str:
+    """A MuJoCo episode's RMS after 3 s (mm) and largest tilt (deg), as a table cell."""
     return f"{rms * 1e3:.0f} ({tilt:.0f})" if math.isfinite(rms) else f"ended early ({tilt:.0f})"
+
+
+def _replayed(row: dict) -> str:
+    return _episode_cell(
+        row["car_optimum_replayed_rms_after_3s_m"], row["car_optimum_replayed_max_tilt_deg"]
+    )
 
 
 def _bounded(row: dict) -> str:
     if "mujoco_bound_rms_after_3s_m" not in row:
         return "not run"
-    rms, tilt = row["mujoco_bound_rms_after_3s_m"], row["mujoco_bound_max_tilt_deg"]
-    return f"{rms * 1e3:.0f} ({tilt:.0f})" if math.isfinite(rms) else f"ended early ({tilt:.0f})"
+    return _episode_cell(row["mujoco_bound_rms_after_3s_m"], row["mujoco_bound_max_tilt_deg"])
 
 
 def summary_table(rows: list[dict]) -> str:

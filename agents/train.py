@@ -37,6 +37,7 @@ from typing import Any
 
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
@@ -134,6 +135,7 @@ def make_model(args: Args, own: dict, kwargs: dict, env: VecEnv):
         )
         if args.init_from is not None:
             init_from_agent(model, env, args.init_from)
+        quiet_logger(model, args)
         return model, env, None
     steps, path = resumed_from
     vecnorm = ckpt_dir / f"model_vecnormalize_{steps}_steps.pkl"
@@ -144,7 +146,17 @@ def make_model(args: Args, own: dict, kwargs: dict, env: VecEnv):
     if hasattr(model, "replay_buffer") and buffer.exists():
         model.load_replay_buffer(str(buffer))
     model.set_random_seed(args.seed + steps)
+    quiet_logger(model, args)
     return model, env, steps
+
+
+def quiet_logger(model, args: Args) -> None:
+    """Without TensorBoard, log to stdout only (at ``verbose >= 1``): SB3's default logger
+    would make an empty folder in the temp dir at every ``learn()``."""
+    if args.tensorboard:
+        return
+    outputs = [HumanOutputFormat(sys.stdout)] if args.verbose >= 1 else []
+    model.set_logger(Logger(folder=None, output_formats=outputs))
 
 
 def make_callbacks(

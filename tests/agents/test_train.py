@@ -328,3 +328,18 @@ def test_training_tasks_come_from_seeds_disjoint_from_the_evaluation_seeds(tmp_p
         np.testing.assert_allclose(first["obs"][2 * k : 2 * k + 2], expected, rtol=1e-6)
         benchmark, _ = venv.reset(seed=[seed + 2 * k, seed + 2 * k + 1])
         assert not np.allclose(first["obs"][2 * k : 2 * k + 2], benchmark)
+
+
+def test_a_run_writes_nothing_into_the_temp_dir(tmp_path, monkeypatch):
+    """SB3's default logger makes an empty ``SB3-<date>`` folder in the temp dir at every
+    ``learn()``; a run without TensorBoard logs only into its ``--out`` (torch may still keep
+    its own cache folder there)."""
+    import tempfile
+
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    tr.train(_args(tmp_path, "ppo", timesteps=96, eval_freq=0, checkpoint_freq=0))
+    assert [p.name for p in temp.iterdir() if p.name.startswith("SB3-")] == []
+    assert (tmp_path / "run" / "final_model.zip").exists()

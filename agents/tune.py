@@ -35,6 +35,10 @@ With ``--enqueue-defaults`` the first trial of a new study takes the env's YAML 
 values (:func:`agents.search_space.entry_params`), so the study says whether it beats the
 settings it started from. The search spaces are in :mod:`agents.search_space`.
 
+A worker stopped in the middle of a trial leaves that trial running in the storage for good.
+``--retry-interrupted``, given to the next worker while no other one runs, marks such trials
+failed and queues their parameters again, so the next trials rerun them from the start.
+
 At the end the worker writes the study's best parameters as a hyperparameter file (the env's
 full YAML entry with the best values applied) that ``agents.train --hyperparams-file`` reads.
 ``--trials 0`` only writes that file, e.g. once all workers are done.
@@ -105,6 +109,13 @@ class TuneArgs:
     enqueue_defaults: bool = field(
         default=False,
         metadata={"help": "a new study's first trial takes the YAML entry's own values"},
+    )
+    retry_interrupted: bool = field(
+        default=False,
+        metadata={
+            "help": "fail the study's running trials and queue their values again (only when "
+            "no other worker runs)"
+        },
     )
     best_file: str | None = field(
         default=None, metadata={"help": "best-parameter YAML (OUT/STUDY/best_ALGO.yml)"}
@@ -243,6 +254,20 @@ def objective(args: TuneArgs, trial) -> float:
     return report.best
 
 
+def retry_interrupted(study, storage) -> list[int]:
+    """Mark ``study``'s running trials failed and queue each one's parameters again; returns
+    the failed trials' numbers. A worker stopped mid-trial leaves its trial running in the
+    storage for good (a journal file has no heartbeat), so this is only right while no other
+    worker runs on the study."""
+    import optuna
+
+    running = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
+    for trial in running:
+        storage.set_trial_state_values(trial._trial_id, optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(trial.params, user_attrs={"retry_of": trial.number})
+    return [trial.number for trial in running]
+
+
 def best_hyperparams(study, algo: str, env_id: str, fixed: list[str] = ()) -> dict[str, Any]:
     """The env's full YAML entry with the study's best parameters (and ``fixed``) applied."""
     overrides = [*overrides_of(study.best_trial.params, algo), *fixed]
@@ -271,6 +296,8 @@ def run(args: TuneArgs) -> dict[str, Any]:
         )
         if args.enqueue_defaults and not study.trials:
             study.enqueue_trial(default_params(args))
+        if args.retry_interrupted:
+            retry_interrupted(study, storage)
         study.set_user_attr("algo", args.algo)
         study.set_user_attr("env", args.env)
         study.set_user_attr("control_dt", args.control_dt)

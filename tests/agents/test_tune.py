@@ -281,3 +281,28 @@ def test_enqueue_defaults_makes_trial_0_the_yaml_entry(tmp_path):
     assert study.trials[0].system_attrs["fixed_params"] == pytest.approx(
         entry_params("sac", load_hyperparams("sac", "SphereRoll-v1"))
     )
+
+
+def test_retry_interrupted_fails_running_trials_and_queues_their_values(tmp_path):
+    """A worker stopped mid-trial leaves it running; --retry-interrupted fails it and queues its
+    parameters again, while a worker without the flag leaves it alone."""
+    journal = tmp_path / "study.log"
+    storage = make_storage(str(journal))
+    study = optuna.create_study(study_name="cut", storage=storage, direction="maximize")
+    cut = study.ask()
+    rate = cut.suggest_float("learning_rate", 1e-5, 1e-3, log=True)
+    argv = ["--algo", "sac", "--trials", "0", "--storage", str(journal),
+            "--study-name", "cut", "--out", str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    trials = optuna.load_study(study_name="cut", storage=make_storage(str(journal))).trials
+    assert [t.state for t in trials] == [optuna.trial.TrialState.RUNNING]
+    assert main([*argv, "--retry-interrupted"]) == 0
+    trials = optuna.load_study(study_name="cut", storage=make_storage(str(journal))).trials
+    assert [t.state for t in trials] == [
+        optuna.trial.TrialState.FAIL,
+        optuna.trial.TrialState.WAITING,
+    ]
+    assert trials[1].system_attrs["fixed_params"] == {"learning_rate": rate}
+    assert trials[1].user_attrs["retry_of"] == 0
+    assert main([*argv, "--retry-interrupted"]) == 0  # nothing running: nothing more queued
+    assert len(optuna.load_study(study_name="cut", storage=make_storage(str(journal))).trials) == 2

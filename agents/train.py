@@ -135,7 +135,6 @@ def make_model(args: Args, own: dict, kwargs: dict, env: VecEnv):
         )
         if args.init_from is not None:
             init_from_agent(model, env, args.init_from)
-        quiet_logger(model, args)
         return model, env, None
     steps, path = resumed_from
     vecnorm = ckpt_dir / f"model_vecnormalize_{steps}_steps.pkl"
@@ -146,7 +145,6 @@ def make_model(args: Args, own: dict, kwargs: dict, env: VecEnv):
     if hasattr(model, "replay_buffer") and buffer.exists():
         model.load_replay_buffer(str(buffer))
     model.set_random_seed(args.seed + steps)
-    quiet_logger(model, args)
     return model, env, steps
 
 
@@ -234,6 +232,7 @@ def train(
     record = json.loads(record_path.read_text()) if args.resume and record_path.exists() else {}
     env = build_env(args, own, n_envs, gamma, training=True)
     model, env, resumed_from = make_model(args, own, kwargs, env)
+    quiet_logger(model, args)
     resumed = resumed_from is not None
     # Training tasks from env reset seeds disjoint from every evaluation's (the benchmark's
     # 0-9, the evaluation callback's 10_000 + seed): sub-env i resets with offset + seed + i.

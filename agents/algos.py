@@ -7,21 +7,51 @@ from torch import nn
 
 from sphere_env.checks import choice
 
-__all__ = ["ALGOS", "ACTIVATIONS", "SQUASH", "algorithm", "activation", "activation_name"]
+__all__ = [
+    "ALGOS",
+    "ACTIVATIONS",
+    "SBX",
+    "SQUASH",
+    "algorithm",
+    "activation",
+    "activation_name",
+    "base_algo",
+]
 
-#: Algorithm names (stable-baselines3 classes, sb3-contrib's RecurrentPPO and TQC: see
-#: :func:`algorithm`).
-ALGOS = ("ppo", "sac", "recurrent_ppo", "tqc")
+#: Algorithm names (stable-baselines3 classes, sb3-contrib's RecurrentPPO and TQC, SBX's SAC
+#: and TQC: see :func:`algorithm`).
+ALGOS = ("ppo", "sac", "recurrent_ppo", "tqc", "sbx_sac", "sbx_tqc")
 #: How each algorithm turns the actor's output into an action in [-1, 1].
-SQUASH = {"ppo": "clip", "sac": "tanh", "recurrent_ppo": "clip", "tqc": "tanh"}
+SQUASH = {
+    "ppo": "clip",
+    "sac": "tanh",
+    "recurrent_ppo": "clip",
+    "tqc": "tanh",
+    "sbx_sac": "tanh",
+    "sbx_tqc": "tanh",
+}
 #: The algorithms that sb3-contrib provides (the ``recurrent`` extra installs it).
 CONTRIB = {"recurrent_ppo": "RecurrentPPO", "tqc": "TQC"}
+#: The algorithms that SBX provides (JAX; the ``sbx`` extra installs it), and the algorithm
+#: each reimplements, whose default hyperparameter file and search space it shares.
+SBX = {"sbx_sac": "SAC", "sbx_tqc": "TQC"}
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 
 
+def base_algo(name: str) -> str:
+    """The algorithm ``name`` implements: ``"tqc"`` for SBX's ``"sbx_tqc"``, else ``name``."""
+    return SBX[name].lower() if name in SBX else name
+
+
 def algorithm(name: str):
-    """The stable-baselines3 (or sb3-contrib) class of ``name``, imported on first use."""
+    """The stable-baselines3 (or sb3-contrib, or SBX) class of ``name``, imported on first use."""
     name = choice(name, "algo", ALGOS)
+    if name in SBX:
+        try:
+            import sbx
+        except ImportError as exc:
+            raise ValueError(f"algo {name!r} needs SBX: pip install -e '.[sbx]'") from exc
+        return getattr(sbx, SBX[name])
     if name in CONTRIB:
         try:
             import sb3_contrib
@@ -38,6 +68,13 @@ def algorithm(name: str):
 def activation(name: str) -> type[nn.Module]:
     """The torch module class of an activation name."""
     return ACTIVATIONS[choice(name, "activation_fn", tuple(ACTIVATIONS))]
+
+
+def jax_activation(name: str):
+    """The flax function of an activation name (SBX's networks take functions, not classes)."""
+    import flax.linen
+
+    return getattr(flax.linen, choice(name, "activation_fn", tuple(ACTIVATIONS)))
 
 
 def activation_name(module: type[nn.Module]) -> str:

@@ -13,7 +13,7 @@ import yaml
 
 from sphere_env.checks import choice
 
-from .algos import ALGOS, algorithm
+from .algos import ALGOS, SBX, algorithm
 from .envs import TRAIN_TASKS, check_task, make_sb3_env
 from .hyperparameters import OWN_KEYS, apply_overrides, load_hyperparams, resolve_hyperparams
 
@@ -32,7 +32,9 @@ class Args:
     """Command-line arguments of ``python -m agents.train``."""
 
     algo: str = field(
-        metadata={"help": "ppo, sac, recurrent_ppo or tqc (the last two: sb3-contrib)"}
+        metadata={
+            "help": "ppo, sac, recurrent_ppo, tqc (sb3-contrib), sbx_sac or sbx_tqc (SBX, JAX)"
+        }
     )
     env: str = field(default="SphereRoll-v1", metadata={"help": "env id"})
     task: str = field(default="mixed", metadata={"help": f"one of {TRAIN_TASKS}"})
@@ -156,7 +158,7 @@ def hyperparams_of(args: Args) -> tuple[dict[str, Any], dict[str, Any], dict[str
         load_hyperparams(args.algo, args.env, args.hyperparams_file), args.hyperparams
     )
     check_hyperparam_keys(args.algo, hp)
-    own, kwargs = resolve_hyperparams(hp, args.control_dt)
+    own, kwargs = resolve_hyperparams(hp, args.control_dt, jax=args.algo in SBX)
     return hp, own, kwargs
 
 

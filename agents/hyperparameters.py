@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from .algos import activation
+from .algos import activation, base_algo, jax_activation
 
 __all__ = [
     "HYPERPARAMS_DIR",
@@ -41,8 +41,9 @@ OWN_KEYS = (
 
 # -- hyperparameters ------------------------------------------------------------------------
 def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The YAML entry of ``env_id`` in ``path`` (default ``agents/hyperparams/<algo>.yml``)."""
-    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    """The YAML entry of ``env_id`` in ``path`` (default ``agents/hyperparams/<algo>.yml``; an
+    SBX algorithm reads the file of the algorithm it reimplements, ``sbx_tqc`` ``tqc.yml``)."""
+    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{base_algo(algo)}.yml"
     with open(path) as fh:
         table = yaml.safe_load(fh)
     if env_id not in table:
@@ -87,8 +88,11 @@ def action_scale(hp: dict[str, Any]) -> float:
     return float(scale)
 
 
-def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, dict]:
-    """Split the YAML entry into (agents.train settings, algorithm keyword arguments)."""
+def resolve_hyperparams(
+    hp: dict[str, Any], control_dt: float, jax: bool = False
+) -> tuple[dict, dict]:
+    """Split the YAML entry into (agents.train settings, algorithm keyword arguments); with
+    ``jax`` (SBX), the activation is a flax function rather than a torch class."""
     own = {key: hp[key] for key in OWN_KEYS if key in hp}
     action_scale(own)  # a bad scale is refused here, before anything is built
     kwargs = {key: value for key, value in hp.items() if key not in OWN_KEYS}
@@ -104,7 +108,7 @@ def resolve_hyperparams(hp: dict[str, Any], control_dt: float) -> tuple[dict, di
     policy_kwargs = dict(kwargs.get("policy_kwargs") or {})
     if "activation_fn" in policy_kwargs:
         name = policy_kwargs["activation_fn"]
-        policy_kwargs["activation_fn"] = activation(name)
+        policy_kwargs["activation_fn"] = jax_activation(name) if jax else activation(name)
     kwargs["policy_kwargs"] = policy_kwargs
     return own, kwargs
 

@@ -80,8 +80,15 @@ def _tqc_space(trial) -> dict[str, Any]:
     }
 
 
-#: The sampled hyperparameters of each algorithm, as ``agents.train`` override keys.
-SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space, "tqc": _tqc_space}
+#: The sampled hyperparameters of each algorithm, as ``agents.train`` override keys; SBX's SAC
+#: and TQC search the spaces of the algorithms they reimplement.
+SEARCH_SPACES = {
+    "ppo": _ppo_space,
+    "sac": _sac_space,
+    "tqc": _tqc_space,
+    "sbx_sac": _sac_space,
+    "sbx_tqc": _tqc_space,
+}
 
 
 class _SpaceCheck:
@@ -142,7 +149,7 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
         for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
             params[key] = entry[key]
         params["reward_scale"] = entry.get("reward_scale", 1.0)
-    if algo == "tqc":  # sb3-contrib's default where the entry does not say
+    if algo in ("tqc", "sbx_tqc"):  # sb3-contrib's (and SBX's) default where the entry does not say
         params["top_quantiles_to_drop_per_net"] = entry.get("top_quantiles_to_drop_per_net", 2)
     check = _SpaceCheck(params)
     SEARCH_SPACES[algo](check)

@@ -53,8 +53,8 @@ FORMAT_VERSION = 1
 
 # -- conversion from SB3 -------------------------------------------------------------------
 def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
-    """The deterministic actor of an SB3 PPO or SAC (or sb3-contrib TQC) ``model`` as a
-    :class:`PretrainedPolicy`, of an sb3-contrib RecurrentPPO as a
+    """The deterministic actor of an SB3 PPO or SAC (or sb3-contrib TQC, or SBX SAC or TQC)
+    ``model`` as a :class:`PretrainedPolicy`, of an sb3-contrib RecurrentPPO as a
     :class:`agents.recurrent.RecurrentPolicy`.
 
     ``vec_normalize`` is the ``VecNormalize`` whose observation statistics the model was trained
@@ -62,6 +62,8 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
     """
     from stable_baselines3 import PPO, SAC
 
+    if type(model).__module__.startswith("sbx."):
+        return _policy_from_sbx(model, vec_normalize, **metadata)
     lstm = getattr(model.policy, "lstm_actor", None)  # sb3-contrib's RecurrentPPO
     # SAC and sb3-contrib's TQC share one squashed actor (TQC by name: sb3-contrib is optional)
     squashed = "sac" if isinstance(model, SAC) else "tqc" if type(model).__name__ == "TQC" else None
@@ -106,6 +108,48 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
         for src, dst in zip(linears, targets, strict=True):
             dst.weight.copy_(src.weight)
             dst.bias.copy_(src.bias)
+    meta = _metadata(algo, obs_dim, head.out_features, hidden, activation, vec_normalize, metadata)
+    if lstm is not None:
+        meta["lstm_hidden"] = lstm.hidden_size
+        return RecurrentPolicy(actor, meta)
+    return PretrainedPolicy(actor, meta)
+
+
+def _policy_from_sbx(model, vec_normalize, **metadata) -> PretrainedPolicy:
+    """The deterministic actor of an SBX SAC or TQC: its flax MLP (``Dense_0 ... Dense_n`` the
+    hidden layers, then the mean and the log-std heads) copied into a torch one, the mean's
+    ``tanh`` as its action, as SBX's deterministic ``predict``."""
+    names = {v.lower(): k for k, v in algos.SBX.items()}
+    algo = names.get(type(model).__name__.lower())
+    actor_module = model.policy.actor
+    if algo is None or type(actor_module).__name__ != "SquashedGaussianActor":
+        raise ValueError(f"model must be an SBX SAC or TQC, got {type(model)!r}")
+    if model.policy.use_sde:
+        raise ValueError("model must be trained with use_sde=False to be exported")
+    # by name: a loaded model holds unpickled copies of flax's functions
+    activation = getattr(actor_module.activation_fn, "__name__", None)
+    if activation not in algos.ACTIVATIONS:
+        raise ValueError(
+            f"activation_fn must be one of {tuple(algos.ACTIVATIONS)}, "
+            f"got {actor_module.activation_fn!r}"
+        )
+    params = model.policy.actor_state.params["params"]
+    hidden = list(actor_module.net_arch)
+    dense = [params[f"Dense_{i}"] for i in range(len(hidden) + 1)]  # the hidden layers, the mean
+    obs_dim, act_dim = dense[0]["kernel"].shape[0], dense[-1]["kernel"].shape[1]
+    actor = build_actor(obs_dim, hidden, act_dim, activation)
+    targets = [m for m in actor if isinstance(m, nn.Linear)]
+    with torch.no_grad():
+        for src, dst in zip(dense, targets, strict=True):
+            dst.weight.copy_(torch.tensor(np.array(src["kernel"]).T))
+            dst.bias.copy_(torch.tensor(np.array(src["bias"])))
+    meta = _metadata(algo, obs_dim, act_dim, hidden, activation, vec_normalize, metadata)
+    return PretrainedPolicy(actor, meta)
+
+
+def _metadata(algo, obs_dim, act_dim, hidden, activation, vec_normalize, metadata) -> dict:
+    """The JSON metadata of an exported actor; ``metadata`` (``env_id``, ``control_dt``, ...)
+    as given."""
     obs_norm = None
     if vec_normalize is not None and vec_normalize.norm_obs:
         obs_norm = {
@@ -114,23 +158,20 @@ def policy_from_sb3(model, vec_normalize=None, **metadata) -> PretrainedPolicy:
             "epsilon": float(vec_normalize.epsilon),
             "clip_obs": float(vec_normalize.clip_obs),
         }
-    meta = {
+    metadata = dict(metadata)
+    return {
         "format": FORMAT_VERSION,
         "algo": algo,
         "env_id": metadata.pop("env_id", None),
         "control_dt": metadata.pop("control_dt", None),
         "obs_dim": obs_dim,
-        "act_dim": head.out_features,
+        "act_dim": act_dim,
         "hidden": hidden,
         "activation": activation,
         "squash": algos.SQUASH[algo],
         "obs_norm": obs_norm,
         **metadata,
     }
-    if lstm is not None:
-        meta["lstm_hidden"] = lstm.hidden_size
-        return RecurrentPolicy(actor, meta)
-    return PretrainedPolicy(actor, meta)
 
 
 def file_stem(algo: str, env_id: str, control_dt: float) -> str:

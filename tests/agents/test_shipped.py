@@ -61,6 +61,39 @@ def test_round_trip_gives_identical_actions(tmp_path, algo):
     np.testing.assert_allclose(single, expected[5], atol=1e-6)
 
 
+@pytest.mark.parametrize("algo", ["sbx_sac", "sbx_tqc"])
+def test_sbx_round_trip_gives_sbx_actions(tmp_path, algo):
+    """An SBX actor exported as torch acts as SBX's own flax network does."""
+    pytest.importorskip("sbx")
+    import jax
+
+    env = make_sb3_env("SphereRoll-v0", "mixed", 3, control_dt=0.1)
+    model = algorithm(algo)(
+        "MlpPolicy",
+        env,
+        seed=0,
+        learning_starts=1000,
+        policy_kwargs={"net_arch": [32, 16], "activation_fn": jax.nn.elu},
+    )
+    key = jax.random.PRNGKey(1)  # weights away from their initialization
+    state = model.policy.actor_state
+    leaves, tree = jax.tree_util.tree_flatten(state.params)
+    keys = jax.random.split(key, len(leaves))
+    noisy = [w + 0.3 * jax.random.normal(k, w.shape) for w, k in zip(leaves, keys, strict=True)]
+    model.policy.actor_state = state.replace(params=jax.tree_util.tree_unflatten(tree, noisy))
+    policy = policy_from_sb3(model, env_id="SphereRoll-v0", control_dt=0.1, action_scale=0.4)
+    path = export_policy(policy, tmp_path)
+    assert path.name == f"{algo}_SphereRoll-v0_dt0.1.pt"
+    torch.load(path, weights_only=True)
+    loaded = load_pretrained(algo, "SphereRoll-v0", 0.1, directory=tmp_path)
+    assert loaded.metadata["hidden"] == [32, 16] and loaded.metadata["activation"] == "elu"
+    obs = np.random.default_rng(2).normal(0, 0.5, (64, 14)).astype(np.float32)
+    expected, _ = model.predict(obs, deterministic=True)
+    actions, _ = loaded.predict(obs)
+    np.testing.assert_allclose(actions, 0.4 * expected, rtol=0, atol=1e-6)
+    assert np.abs(expected).max() > 0.5  # a real policy, not zeros
+
+
 def test_unknown_combination_lists_available(tmp_path):
     model, vecnorm = _model("ppo")
     export_policy(

@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 torch = pytest.importorskip("torch")
 
-from stable_baselines3 import PPO, SAC  # noqa: E402
+from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 from agents import arguments, hyperparameters  # noqa: E402
@@ -36,6 +36,9 @@ TINY = {
     ],
 }
 TINY["tqc"] = [*TINY["sac"], "policy_kwargs.n_quantiles=5", "top_quantiles_to_drop_per_net=1"]
+TINY["sbx_sac"], TINY["sbx_tqc"] = TINY["sac"], TINY["tqc"]
+#: The extra package each algorithm needs beyond stable-baselines3.
+NEEDS = {"tqc": "sb3_contrib", "sbx_sac": "sbx", "sbx_tqc": "sbx"}
 
 
 def _args(tmp_path, algo, name="run", **kw):
@@ -60,13 +63,25 @@ def _args(tmp_path, algo, name="run", **kw):
 
 def _params(run_dir, algo):
     model = algorithm(algo).load(str(run_dir / "final_model.zip"), device="cpu")
+    if algo.startswith("sbx_"):  # flax parameters: the actor's, the critics' and their targets
+        import jax
+
+        states = [v for k, v in sorted(vars(model.policy).items()) if k.endswith("_state")]
+        leaves = jax.tree_util.tree_leaves(
+            [(s.params, getattr(s, "target_params", None)) for s in states]
+        )
+        return torch.cat([torch.tensor(np.array(leaf)).flatten() for leaf in leaves])
     return torch.cat([p.detach().flatten() for p in model.policy.parameters()])
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc"])
+#: SBX compiles its updates at the start of every run: seconds per run, the slow tier.
+SBX_SLOW = [pytest.param(a, marks=pytest.mark.slow) for a in ("sbx_sac", "sbx_tqc")]
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc", *SBX_SLOW])
 def test_training_smoke_and_determinism(tmp_path, algo):
-    if algo == "tqc":
-        pytest.importorskip("sb3_contrib")
+    if algo in NEEDS:
+        pytest.importorskip(NEEDS[algo])
     rec = tr.train(_args(tmp_path, algo, "a"))
     assert rec["timesteps"] >= 288
     assert rec["gamma"] == pytest.approx(np.exp(-0.15 / 4.0), abs=1e-6)  # gamma_horizon
@@ -101,8 +116,10 @@ class _Interrupt(BaseCallback):
         return True
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", SBX_SLOW[1]])
 def test_resume_after_interruption(tmp_path, algo):
+    if algo in NEEDS:
+        pytest.importorskip(NEEDS[algo])
     args = _args(tmp_path, algo, eval_freq=0, timesteps=384)
     with pytest.raises(KeyboardInterrupt):
         tr.train(args, callbacks=[_Interrupt(at=240)])
@@ -112,8 +129,8 @@ def test_resume_after_interruption(tmp_path, algo):
     assert rec["sessions"][-1]["from_steps"] == 192
     assert rec["sessions"][-1]["resumed"]
     assert rec["timesteps"] == 384
-    if algo == "sac":  # the replay buffer came back with the model
-        model = SAC.load(str(tmp_path / "run" / "final_model.zip"))
+    if algo != "ppo":  # the replay buffer came back with the model
+        model = algorithm(algo).load(str(tmp_path / "run" / "final_model.zip"))
         assert model.num_timesteps == 384
 
 
@@ -343,3 +360,23 @@ def test_a_run_writes_nothing_into_the_temp_dir(tmp_path, monkeypatch):
     tr.train(_args(tmp_path, "ppo", timesteps=96, eval_freq=0, checkpoint_freq=0))
     assert [p.name for p in temp.iterdir() if p.name.startswith("SB3-")] == []
     assert (tmp_path / "run" / "final_model.zip").exists()
+
+
+def test_sbx_algorithms_read_the_settings_of_the_algorithm_they_reimplement(tmp_path):
+    pytest.importorskip("sbx")
+    import flax.linen
+
+    runs = {a: _args(tmp_path, a, hyperparams=[]) for a in ("tqc", "sbx_tqc")}
+    (hp_torch, _, kw_torch), (hp_jax, _, kw_jax) = (arguments.hyperparams_of(runs[a]) for a in runs)
+    assert hp_jax == hp_torch  # agents/hyperparams/tqc.yml for both
+    assert kw_torch["policy_kwargs"].pop("activation_fn") is torch.nn.ReLU
+    assert kw_jax["policy_kwargs"].pop("activation_fn") is flax.linen.relu  # a flax function
+    assert kw_jax == kw_torch
+
+
+def test_sbx_algorithms_without_sbx_say_what_to_install(monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "sbx", None)  # import sbx raises ImportError
+    with pytest.raises(ValueError, match=r"algo 'sbx_tqc' needs SBX: pip install -e '\.\[sbx\]'"):
+        algorithm("sbx_tqc")
+    with pytest.raises(ValueError, match="algo must be one of"):
+        algorithm("crossq")

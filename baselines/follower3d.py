@@ -35,7 +35,8 @@ Three laws, chosen per robot and step:
   ``max_tilt - 2 tilt_guard``. Its tilt is pure pursuit's, bounded by
   ``max_tilt - tilt_margin`` and by the tilt whose turn at the robot's rolling speed has a
   lateral acceleration of ``fast_turn_factor * max_lateral_accel`` (a fast robot turns less
-  rather than brake on a tilted axle), reached at no more than ``max_tilt_rate`` by a stiffer lean
+  rather than brake on a tilted axle), reached at no more than ``max_tilt_rate`` (``slow_tilt_rate``
+  while the robot rolls slower than ``slow_speed``) by a stiffer lean
   LQR (``tilt_lqr``, damped on the tilt rate against overshooting the target) with the
   turn's sideways acceleration fed forward. Its speed is the
   reference's plus the along-track error over ``catch_time``, at most ``max_speed`` (or the
@@ -144,6 +145,11 @@ class PathFollower3D(BasePolicy):
         # tilt error over tilt_time, at most max_tilt_rate; tilt error clipped to max_tilt_step
         self.tilt_margin = min(np.radians(10.0), 0.25 * self.max_tilt)
         self.tilt_time, self.max_tilt_rate, self.max_tilt_step = 0.3, 0.5, 0.1
+        # while the robot rolls slower than slow_speed (m/s), at up to slow_tilt_rate (rad/s): a
+        # robot at rest whose reference starts along its axle rolls sideways with it as it tilts
+        # (at 0.15 s, where fast tilting swings the pendulum over, the rate stays max_tilt_rate)
+        self.slow_speed = 0.1
+        self.slow_tilt_rate = float(np.interp(self.control_dt, [0.1, 0.15], [0.75, 0.5]))
         # pursuit speed (s, m/s), and the drive's speed-error cap on a moving reference
         self.catch_time, self.max_speed = 1.0, 0.4
         # a turn's lateral acceleration (m/s^2): lower at long periods, where the lean loop on
@@ -315,9 +321,8 @@ class PathFollower3D(BasePolicy):
         out[:, 5] = np.where(keep, o[:, 5], accel)
         # lean axis: hold the target tilt (a lateral "position" R * tilt), no sideways drift
         # in pursuit the lean axis tracks a tilt rate toward the target tilt, bounded
-        tilt_rate = np.clip(
-            (target_tilt - tilt) / self.tilt_time, -self.max_tilt_rate, self.max_tilt_rate
-        )
+        rate_cap = np.where(np.abs(vy) < self.slow_speed, self.slow_tilt_rate, self.max_tilt_rate)
+        tilt_rate = np.clip((target_tilt - tilt) / self.tilt_time, -rate_cap, rate_cap)
         tilt_step = np.clip(tilt - target_tilt, -self.max_tilt_step, self.max_tilt_step)
         out[:, 0] = np.where(keep, ex, radius * np.where(pursue, tilt_step, tilt - target_tilt))
         out[:, 2] = np.where(keep, o[:, 2], np.where(pursue, -radius * tilt_rate, 0.0) - vx)

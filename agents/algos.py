@@ -16,6 +16,7 @@ __all__ = [
     "activation",
     "activation_name",
     "base_algo",
+    "jax_activation",
 ]
 
 #: Algorithm names (stable-baselines3 classes, sb3-contrib's RecurrentPPO and TQC, SBX's SAC

@@ -156,13 +156,15 @@ def test_a_fast_robot_turns_wider_instead_of_braking_on_a_tilted_axle():
 def test_a_damped_pursuit_tilt_stops_at_its_target(control_dt, seed):
     """Random circles outside the test set, the paper's robot: with the pursuit's lean LQR
     damped on the tilt rate the axle stays within 5 deg of max_tilt and the robot within
-    1 m; with the former weight on the rate (1 instead of 3) the tilt overshoots its target,
-    the axle passes 60 deg and the robot runs away."""
+    1 m; the follower as it was before the damping (the weight on the rate 1 instead of 3,
+    the tilt rate 0.5 rad/s at every speed) overshoots its target tilt, the axle passes
+    60 deg and the robot runs away."""
     out = _episodes("circle", control_dt, [seed])
     assert np.degrees(out["tilt"][0]) < 40.0 + 5.0, np.degrees(out["tilt"])
     assert out["max_error"][0] < 1.0, out["max_error"]
     former = PathFollower3D(control_dt)
     former.tilt_lqr = LQR(control_dt, state_weights=(30.0, 0.0, 1.0, 0.1))
+    former.slow_tilt_rate = former.max_tilt_rate
     before = _episodes("circle", control_dt, [seed], policy=former)
     assert np.degrees(before["tilt"][0]) > 60.0, np.degrees(before["tilt"])
     assert before["max_error"][0] > 1.0, before["max_error"]

@@ -8,6 +8,8 @@ from typing import Any
 
 from sphere_env.checks import choice
 
+from .algos import base_algo
+
 __all__ = [
     "RANDOMIZE_RANGES",
     "SEARCH_SPACES",
@@ -149,7 +151,7 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
         for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
             params[key] = entry[key]
         params["reward_scale"] = entry.get("reward_scale", 1.0)
-    if algo in ("tqc", "sbx_tqc"):  # sb3-contrib's (and SBX's) default where the entry does not say
+    if base_algo(algo) == "tqc":  # sb3-contrib's (and SBX's) default where the entry does not say
         params["top_quantiles_to_drop_per_net"] = entry.get("top_quantiles_to_drop_per_net", 2)
     check = _SpaceCheck(params)
     SEARCH_SPACES[algo](check)

@@ -20,9 +20,8 @@ from pathlib import Path
 
 import torch
 
-from agents.algos import algorithm
 from agents.arguments import Args, hyperparams_of
-from agents.train import build_env
+from agents.train import build_env, make_model, quiet_logger
 from studies.common.reports import markdown_grid
 
 ALGOS = ("sac", "tqc", "sbx_sac", "sbx_tqc")
@@ -41,7 +40,8 @@ def measure(algo: str, settings: str, env_id: str, control_dt: float, steps: int
     _, own, kwargs = hyperparams_of(args)
     n_envs = int(own.get("n_envs", 1))
     env = build_env(args, own, n_envs, kwargs["gamma"], training=True)
-    model = algorithm(algo)(own.get("policy", "MlpPolicy"), env, seed=0, device="cpu", **kwargs)
+    model, env, _ = make_model(args, own, kwargs, env)  # as agents.train builds it, seed 0
+    quiet_logger(model, args)
     model.learn(int(kwargs["learning_starts"]) + 100 * n_envs)  # random steps, then compiling
     wall, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, reset_num_timesteps=False)

@@ -13,7 +13,7 @@ from agents import available
 
 from ..common.episodes import episode_metrics, run_episodes
 from ..common.parallel import run_map
-from ..common.policies import make_policy
+from ..common.policies import AGENT_NAME, make_policy
 from . import seeds
 from .config import CONDITIONS, Config, check_config
 
@@ -91,7 +91,7 @@ def run_seed_study(cfg: Config, jobs: int | None = 1, scheduler: str | None = No
     combos = [
         (algo, env_id, dt)
         for algo, env_id, dt in available(cfg.pretrained_dir)
-        if algo.upper() in cfg.policies
+        if AGENT_NAME.get(algo) in cfg.policies
         and env_id in cfg.envs
         and any(math.isclose(dt, c, rel_tol=1e-9) for c in cfg.control_dts)
     ]

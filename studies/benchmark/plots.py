@@ -31,6 +31,7 @@ POLICY_COLORS = {
     "PPO": "C4",
     "SAC": "C5",
     "TQC": "navy",
+    "TQC-SBX": "teal",
     "PPO-3D": "m",
     "PPO-3D-tilt": "C8",
     "RPPO-3D-tilt": "c",

@@ -30,7 +30,7 @@ from agents.shipped import training_seeds
 
 from ..common.episodes import episode_metrics, run_episodes
 from ..common.parallel import run_map
-from ..common.policies import make_policy
+from ..common.policies import AGENT_NAME, make_policy
 from ..common.reports import fmt_mm, markdown_grid
 
 __all__ = ["REFERENCES", "iqm", "iqm_interval", "markdown", "run", "summarize"]
@@ -102,7 +102,7 @@ def run(
         if len(agents) < 2:
             continue
         found[(algo, env_id, dt)] = [seed for seed, _ in agents]
-        players = [(algo.upper(), seed, policy) for seed, policy in agents]
+        players = [(AGENT_NAME[algo], seed, policy) for seed, policy in agents]
         if (env_id, dt) not in referenced:
             players += [(name, None, make_policy(name, env_id, dt)) for name in REFERENCES]
             referenced.add((env_id, dt))
@@ -121,7 +121,7 @@ def summarize(rows: list[dict], found: dict[tuple, list[int]]) -> list[dict]:
         groups[(row["policy"], row["env"], row["control_dt"], row["task"])].append(row)
     out = []
     for (algo, env_id, dt), seeds in found.items():
-        name = algo.upper()
+        name = AGENT_NAME[algo]
         for task in dict.fromkeys(r["task"] for r in rows if r["env"] == env_id):
             group = groups.get((name, env_id, dt, task))
             if not group:

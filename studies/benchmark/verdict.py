@@ -36,7 +36,7 @@ from sphere_env.registration import MODEL_OF_ID
 
 from ..common.episodes import episode_metrics, run_episodes
 from ..common.parallel import run_map
-from ..common.policies import make_policy
+from ..common.policies import AGENT_ALGO, make_policy
 from ..common.reports import fmt_mm, markdown_grid
 from .config import CONDITIONS, Config
 
@@ -45,7 +45,7 @@ __all__ = ["FigureEight", "TEST_TASKS", "markdown", "profiles", "run", "summariz
 #: The classical families of the verdict: the controllers that track the corrected model too
 #: (the paper's PD and fuzzy PD diverge on it; the 3D follower has no decoupled version).
 CLASSICAL_FAMILIES = ("CT-tuned", "LQR", "LQR-tuned", "MPC")
-LEARNED_FAMILIES = ("PPO", "SAC", "TQC")
+LEARNED_FAMILIES = ("PPO", "SAC", "TQC", "TQC-SBX")
 #: Random test tasks, then the held-out shape.
 TEST_TASKS = ("step", "line", "circle", "figure_eight")
 #: The decoupled envs, where every family has a version.
@@ -86,7 +86,9 @@ def cells(cfg: Config, pretrained_dir=None) -> list[tuple[str, float]]:
     out = []
     for env_id in (e for e in ENVS if e in cfg.envs):
         for dt in cfg.control_dts:
-            if any(training_seeds(a.lower(), env_id, dt, pretrained_dir) for a in LEARNED_FAMILIES):
+            if any(
+                training_seeds(AGENT_ALGO[a], env_id, dt, pretrained_dir) for a in LEARNED_FAMILIES
+            ):
                 out.append((env_id, dt))
     return out
 
@@ -135,7 +137,7 @@ def run(cfg: Config, jobs=1, scheduler=None) -> list[dict]:
         ]
         for algo in LEARNED_FAMILIES:
             if algo in cfg.policies:
-                found = training_seeds(algo.lower(), env_id, dt, cfg.pretrained_dir)
+                found = training_seeds(AGENT_ALGO[algo], env_id, dt, cfg.pretrained_dir)
                 members += [(algo, seed, policy) for seed, policy in found]
         for cond in conditions:
             for task in TEST_TASKS:

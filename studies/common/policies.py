@@ -5,9 +5,10 @@
   next to the controllers; the studies run ``MPC`` at control periods of at least
   :data:`MPC_MIN_DT` only (at 1 ms its 60-step horizon covers only 60 ms, at a cost per step
   close to the period's);
-- ``PPO``, ``SAC``, ``TQC``: the shipped agents (``agents.load_pretrained``; TQC is
-  sb3-contrib's, where one is shipped); those of SphereRoll-v1 drive the 3D robot too (the
-  sim-to-sim gap), on SphereRoll3D-v0 and -v1;
+- ``PPO``, ``SAC``, ``TQC``, ``TQC-SBX``: the shipped agents (``agents.load_pretrained``; TQC
+  is sb3-contrib's, TQC-SBX is SBX's TQC with its own tuned settings, where one is shipped);
+  those of SphereRoll-v1 drive the 3D robot too (the sim-to-sim gap), on SphereRoll3D-v0 and
+  -v1;
 - ``PPO-3D``: the PPO agent fine-tuned on SphereRoll3D-v1, on that env only;
 - ``PPO-3D-tilt``: the agent of SphereRoll3D-v2 (the axle tilt observed; distilled from the
   3D follower, then fine-tuned with PPO), on that env only;
@@ -30,6 +31,7 @@ from sphere_env.params import SphereParams, as_params
 __all__ = [
     "AGENT_ALGO",
     "AGENT_ENV",
+    "AGENT_NAME",
     "CLASSICAL",
     "LEARNED",
     "MPC_MIN_DT",
@@ -42,15 +44,25 @@ __all__ = [
 CLASSICAL = CONTROLLERS
 #: Tuned on a test task (the paper circle): shown, never the classical reference.
 TEST_TUNED = ("LQR-circle",)
-LEARNED = ("PPO", "SAC", "TQC", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
+LEARNED = ("PPO", "SAC", "TQC", "TQC-SBX", "PPO-3D", "PPO-3D-tilt", "RPPO-3D-tilt")
 #: The one env each 3D-only agent drives.
 AGENT_ENV = {
     "PPO-3D": "SphereRoll3D-v1",
     "PPO-3D-tilt": "SphereRoll3D-v2",
     "RPPO-3D-tilt": "SphereRoll3D-v2",
 }
-#: The shipped files' algorithm name of each 3D-only agent (``load_pretrained``'s ``algo``).
-AGENT_ALGO = {"PPO-3D": "ppo", "PPO-3D-tilt": "ppo", "RPPO-3D-tilt": "recurrent_ppo"}
+#: The shipped files' algorithm name of each agent (``load_pretrained``'s ``algo``).
+AGENT_ALGO = {
+    "PPO": "ppo",
+    "SAC": "sac",
+    "TQC": "tqc",
+    "TQC-SBX": "sbx_tqc",
+    "PPO-3D": "ppo",
+    "PPO-3D-tilt": "ppo",
+    "RPPO-3D-tilt": "recurrent_ppo",
+}
+#: The studies' name of the decoupled envs' agents, by the shipped files' algorithm name.
+AGENT_NAME = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "sbx_tqc": "TQC-SBX"}
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.
 MPC_MIN_DT = 0.01
@@ -116,4 +128,4 @@ def make_policy(
             return None
         return find_pretrained(AGENT_ALGO[name], env_id, control_dt, pretrained_dir)
     agent_env = "SphereRoll-v1" if env_id.startswith("SphereRoll3D") else env_id
-    return find_pretrained(name.lower(), agent_env, control_dt, pretrained_dir)
+    return find_pretrained(AGENT_ALGO[name], agent_env, control_dt, pretrained_dir)

@@ -292,6 +292,22 @@ def test_every_built_in_policy_has_its_own_plot_color():
     assert len(set(colors)) == len(colors), colors
 
 
+def test_each_learned_family_is_its_own_algorithms_shipped_agent():
+    """TQC-SBX is the shipped SBX TQC agent, not sb3-contrib's TQC of the same cell."""
+    from agents.shipped import load_pretrained
+
+    obs = np.random.default_rng(0).normal(0.0, 0.3, (32, 14)).astype(np.float32)
+    for family, algo in (("TQC-SBX", "sbx_tqc"), ("TQC", "tqc"), ("SAC", "sac")):
+        policy = make_policy(family, "SphereRoll-v0", 0.1)
+        shipped = load_pretrained(algo, "SphereRoll-v0", 0.1)
+        assert policy.algo == algo
+        np.testing.assert_array_equal(policy.predict(obs)[0], shipped.predict(obs)[0])
+    sbx_actions = make_policy("TQC-SBX", "SphereRoll-v0", 0.1).predict(obs)[0]
+    assert not np.allclose(sbx_actions, make_policy("TQC", "SphereRoll-v0", 0.1).predict(obs)[0])
+    # no SBX agent for this cell: the family has no member there
+    assert make_policy("TQC-SBX", "SphereRoll-v1", 0.1) is None
+
+
 def test_a_users_policy_gets_a_color_no_built_in_one_has():
     from matplotlib.colors import to_hex
 

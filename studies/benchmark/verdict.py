@@ -36,7 +36,7 @@ from sphere_env.registration import MODEL_OF_ID
 
 from ..common.episodes import episode_metrics, run_episodes
 from ..common.parallel import run_map
-from ..common.policies import AGENT_ALGO, make_policy
+from ..common.policies import AGENT_ALGO, AGENT_NAME, make_policy
 from ..common.reports import fmt_mm, markdown_grid
 from .config import CONDITIONS, Config
 
@@ -45,7 +45,8 @@ __all__ = ["FigureEight", "TEST_TASKS", "markdown", "profiles", "run", "summariz
 #: The classical families of the verdict: the controllers that track the corrected model too
 #: (the paper's PD and fuzzy PD diverge on it; the 3D follower has no decoupled version).
 CLASSICAL_FAMILIES = ("CT-tuned", "LQR", "LQR-tuned", "MPC")
-LEARNED_FAMILIES = ("PPO", "SAC", "TQC", "TQC-SBX")
+#: The learned families: every agent of the decoupled envs.
+LEARNED_FAMILIES = tuple(AGENT_NAME.values())
 #: Random test tasks, then the held-out shape.
 TEST_TASKS = ("step", "line", "circle", "figure_eight")
 #: The decoupled envs, where every family has a version.

@@ -62,7 +62,7 @@ AGENT_ALGO = {
     "RPPO-3D-tilt": "recurrent_ppo",
 }
 #: The studies' name of the decoupled envs' agents, by the shipped files' algorithm name.
-AGENT_NAME = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC", "sbx_tqc": "TQC-SBX"}
+AGENT_NAME = {AGENT_ALGO[name]: name for name in LEARNED if name not in AGENT_ENV}
 POLICIES = CLASSICAL + LEARNED
 #: Shortest control period (s) the studies run MPC at.
 MPC_MIN_DT = 0.01

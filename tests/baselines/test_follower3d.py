@@ -91,6 +91,7 @@ def _episodes(task, control_dt, seeds, policy=None, **kw):
         "max_error": np.max(err, axis=0),
         "rms": np.sqrt(np.mean(np.square(err), axis=0)),
         "tilt": np.max(tilt, axis=0),
+        "tilt_per_step": np.array(tilt),
         "slip": np.max(slip, axis=0),
         "estimate_error": np.max(np.abs(est), axis=0),
         "terminated": term,
@@ -185,19 +186,6 @@ def test_a_circle_faster_than_max_speed_that_starts_along_the_axle(control_dt):
     assert out["slip"][0] < 1e-3
 
 
-def _tilt_and_error(policy, task, control_dt, episode_time):
-    """MuJoCo's axle tilt and the tracking error per step of one episode."""
-    env = gym.make("SphereRoll3D-v1", task=task, control_dt=control_dt, episode_time=episode_time)
-    obs, info = env.reset(seed=0)
-    state, tilt, err = None, [], []
-    for k in range(env.unwrapped.max_steps):
-        action, state = policy.predict(obs, state, np.array([k == 0]))
-        obs, *_, info = env.step(action)
-        tilt.append(info["axle_tilt"])
-        err.append(info["tracking_error"])
-    return np.array(tilt), np.array(err)
-
-
 def test_a_robot_at_rest_tilts_faster_to_roll_with_a_reference_along_its_axle():
     """From rest, a reference running along the axle at 0.15 m/s: while the robot rolls slower
     than ``slow_speed`` the pursuit tilts the axle at up to ``slow_tilt_rate`` (0.75 rad/s at
@@ -210,11 +198,14 @@ def test_a_robot_at_rest_tilts_faster_to_roll_with_a_reference_along_its_axle():
     assert policy.slow_tilt_rate == pytest.approx(0.75)
     former = PathFollower3D(0.1)
     former.slow_tilt_rate = former.max_tilt_rate
-    (tilt, err), (tilt_0, err_0) = (_tilt_and_error(p, line, 0.1, 6.0) for p in (policy, former))
-    at_30 = [np.argmax(np.degrees(np.abs(t)) > 30.0) * 0.1 for t in (tilt, tilt_0)]
+    out, out_0 = (_episodes(line, 0.1, [0], policy=p, episode_time=6.0) for p in (policy, former))
+    # time (s) at the end of the first step past 30 deg
+    at_30 = [
+        (np.argmax(np.degrees(o["tilt_per_step"][:, 0]) > 30.0) + 1) * 0.1 for o in (out, out_0)
+    ]
     assert at_30[0] <= at_30[1] - 0.15, at_30  # s
-    assert np.sqrt(np.mean(err**2)) < 0.97 * np.sqrt(np.mean(err_0**2))
-    assert np.degrees(np.max(np.abs(tilt))) < 40.0 + 5.0
+    assert out["rms"][0] < 0.97 * out_0["rms"][0]
+    assert np.degrees(out["tilt"][0]) < 40.0 + 5.0
     slow = PathFollower3D(0.15)
     assert slow.slow_tilt_rate == slow.max_tilt_rate  # the 0.15 s law is the former one
     obs = np.random.default_rng(0).normal(0.0, 0.2, (64, 14))

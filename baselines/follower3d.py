@@ -44,6 +44,13 @@ Three laws, chosen per robot and step:
   ``max_speed`` is still caught up with) and the speed whose lateral acceleration on the turn
   is ``max_lateral_accel``: the robot slows in tight turns and waits when it is ahead of the
   reference;
+- a moving reference whose path runs more than ``backup_heading`` off the rolling direction,
+  slower than ``backup_ref_speed``, with the robot near rest: a car's three-point turn. One arc
+  of the tightest turn from rest onto a path along the axle ends a turning radius beside it,
+  so the robot first rolls back (level axle, ``backup_speed``) until that turn, onto the path's
+  direction, ends ``backup_lead`` m short of the path's tangent line, then holds the turn's
+  tilt from the moment it rolls forward again until it heads within ``turn_done`` of the path,
+  and the pursuit goes on (at control periods up to 0.1 s);
 - on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
   so that a reference that runs away from rest is caught up with at a bounded acceleration
   (the pendulum, which the acceleration leans, stays well below horizontal), and at
@@ -89,8 +96,10 @@ class PathFollower3D(BasePolicy):
     ``predict(observation, state=None, episode_start=None)`` returns ``(action, state)``;
     pass ``state`` back at the next step, with ``episode_start`` True where an episode has
     just begun (SB3's ``evaluate_policy`` does both). ``state`` has shape ``(n, 5)``: the tilt
-    estimate (rad), the last sideways velocity (m/s), the "rolling away" flag, the pursuit
-    flag and the rolling direction (+1 forward, -1 backward, 0 not yet chosen).
+    estimate (rad), the last sideways velocity (m/s), the "rolling away" flag of a fixed
+    target or the back-up start's phase on a moving reference (1 backing up, 2 turning onto
+    the path), the pursuit flag and the rolling direction (+1 forward, -1 backward, 0 not yet
+    chosen).
 
     The constants of the laws (see the module docstring) are attributes set in the
     constructor; a changed ``control_dt``, ``params`` or ``path_weights`` needs a new instance.
@@ -169,6 +178,19 @@ class PathFollower3D(BasePolicy):
         self.catch_margin = 0.1
         self.pendulum_soft = np.radians([45.0, 30.0])
         self.pendulum_hard = np.radians([70.0, 63.0])
+        # the back-up start (a car's three-point turn): from near rest (slower than backup_gate
+        # m/s), on a path more than backup_heading off the rolling direction whose reference runs
+        # slower than backup_ref_speed (m/s; a faster one gets away while the robot backs up),
+        # roll back at backup_speed (m/s) until the tightest pursuit turn onto the path's
+        # direction ends backup_lead m short of its tangent line, then hold that turn's tilt, once
+        # rolling forward again (faster than -turn_gate m/s), until the rolling direction is
+        # within turn_done of the path's; the thresholds were chosen on tuning seeds. Only at
+        # periods up to 0.1 s (backup_ref_speed falls linearly to 0 at 0.15 s, where the law is
+        # unchanged): there it tilted more axles past max_tilt + 5 deg
+        self.backup_gate = 0.05
+        self.backup_ref_speed = float(np.interp(self.control_dt, [0.1, 0.15], [0.17, 0.0]))
+        self.backup_heading, self.backup_speed, self.backup_lead = np.radians(60.0), 0.25, 0.03
+        self.turn_done, self.turn_gate = np.radians(10.0), 0.03
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
         self.path_gains = np.array([self._path_gain(v) for v in self.speeds])
 
@@ -279,6 +301,8 @@ class PathFollower3D(BasePolicy):
             np.sign(last),
             np.where(uy >= 0.0, 1.0, -1.0),
         )
+        # a maneuver onto the path (backing up, then turning) keeps its rolling direction
+        direction = np.where(moving & (state[:, 2] >= 1.0) & (last != 0.0), last, direction)
         heading_error = np.arctan2(np.abs(ux), direction * uy)
         lateral_error = np.abs(ex * uy - ey * ux)
         guard = self.max_tilt - self.tilt_guard
@@ -295,6 +319,9 @@ class PathFollower3D(BasePolicy):
         )
         pursue = moving & (enter | (was_pursuing & ~leave))
         pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
+        pursuit_tilt, pursuit_speed, phase = self._back_up_start(
+            o, state, pursue, direction, speed_ref, pursuit_tilt, pursuit_speed
+        )
         path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
         forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
         # the speed error is capped too: a reference that runs away from rest is caught up with
@@ -331,9 +358,51 @@ class PathFollower3D(BasePolicy):
         out[:, 4] = np.where(keep, o[:, 4], turn_accel)
         on_path = moving & ~keep & ~pursue
         new_state = np.stack(
-            [tilt, vx, away, pursue, np.where(moving, direction, 0.0)], axis=1
+            [tilt, vx, np.where(moving, phase, away), pursue, np.where(moving, direction, 0.0)],
+            axis=1,
         ).astype(np.float64)
         return out, new_state, on_path
+
+    def _back_up_start(self, o, state, pursue, direction, speed_ref, pursuit_tilt, pursuit_speed):
+        """The back-up start: pursuit's tilt and speed where it backs up or turns onto the
+        path, and the maneuver's phase (0 none, 1 backing up, 2 turning onto the path).
+
+        A single arc of the tightest turn from rest onto a path that runs along the axle ends a
+        turning radius beside it. Rolling back first by the distance at which that arc ends on
+        the path's tangent line (for a path at ``a`` from the rolling direction, ``r tan(a/2)``
+        with ``r`` the turning radius) lets the turn end on the path instead.
+        """
+        ex, ey, vy = o[:, 0], o[:, 1], o[:, 7]
+        vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
+        ux, uy = vrx / np.maximum(speed_ref, 1e-9), vry / np.maximum(speed_ref, 1e-9)
+        moving = speed_ref > MOVING_SPEED
+        largest_tilt = self.max_tilt - self.tilt_margin
+        tightest_radius = self.radius / np.tan(largest_tilt)
+        # the tightest turn from the rolling direction (0, direction) onto the path's (ux, uy),
+        # counterclockwise if turn > 0: where it ends, and how far past the tangent line
+        turn = np.arctan2(-direction * ux, direction * uy)
+        side = np.where(turn >= 0.0, 1.0, -1.0)
+        end_x = side * tightest_radius * (uy - direction)
+        end_y = -side * tightest_radius * ux
+        past = -side * (-uy * (end_x - ex) + ux * (end_y - ey))
+        phase = np.where(moving, state[:, 2], 0.0)
+        start = (
+            (phase == 0.0)
+            & (np.abs(turn) > self.backup_heading)
+            & (past > 0.0)
+            & (np.abs(vy) < self.backup_gate)
+            & (speed_ref < self.backup_ref_speed)
+        )
+        backing = moving & pursue & (start | ((phase == 1.0) & (past > self.backup_lead)))
+        turning = moving & pursue & ~backing & (phase >= 1.0) & (np.abs(turn) > self.turn_done)
+        # the turn's tilt only once the robot rolls forward again: tilted while it still rolls
+        # back, it would turn away from the path
+        turn_tilt = side * direction * largest_tilt
+        rolls_on = direction * vy > -self.turn_gate
+        pursuit_speed = np.where(backing, -self.backup_speed, pursuit_speed)
+        pursuit_tilt = np.where(backing, 0.0, pursuit_tilt)
+        pursuit_tilt = np.where(turning, np.where(rolls_on, turn_tilt, 0.0), pursuit_tilt)
+        return pursuit_tilt, pursuit_speed, np.where(backing, 1.0, np.where(turning, 2.0, 0.0))
 
     def _pursuit(self, o, tilt, direction, along):
         """Tilt and speed that pursue a point ahead on the moving reference's path.

@@ -75,7 +75,7 @@ def _episodes(task, control_dt, seeds, policy=None, **kw):
     obs, info = venv.reset(seed=list(seeds))
     n = len(seeds)
     state, start = None, np.ones(n, dtype=bool)
-    err, tilt, slip, est = [], [], [], []
+    err, tilt, slip, est, position = [], [], [], [], []
     while True:
         action, state = policy.predict(obs, state, start)
         start[:] = False
@@ -84,6 +84,7 @@ def _episodes(task, control_dt, seeds, policy=None, **kw):
         tilt.append(np.abs(info["axle_tilt"]))
         slip.append(info["slip_speed"])
         est.append(state[:, 0] - info["axle_tilt"])
+        position.append(info["position"])
         if np.any(term | trunc):
             break
     return {
@@ -92,6 +93,8 @@ def _episodes(task, control_dt, seeds, policy=None, **kw):
         "rms": np.sqrt(np.mean(np.square(err), axis=0)),
         "tilt": np.max(tilt, axis=0),
         "tilt_per_step": np.array(tilt),
+        "error_per_step": np.array(err),
+        "position_per_step": np.array(position),
         "slip": np.max(slip, axis=0),
         "estimate_error": np.max(np.abs(est), axis=0),
         "terminated": term,
@@ -191,13 +194,16 @@ def test_a_robot_at_rest_tilts_faster_to_roll_with_a_reference_along_its_axle():
     than ``slow_speed`` the pursuit tilts the axle at up to ``slow_tilt_rate`` (0.75 rad/s at
     0.1 s, the former 0.5 above that speed), so MuJoCo's axle passes 30 deg sooner than under
     the former rate, the robot rolls sideways with the reference and stays closer to it, and
-    the axle stays within 5 deg of max_tilt. At 0.15 s the rate stays 0.5 rad/s: the same
+    the axle stays within 5 deg of max_tilt (the back-up start, which this slow reference
+    would trigger, off). At 0.15 s the rate stays 0.5 rad/s: the same
     torques as before."""
     line = Line((0.15, 0.0))
     policy = PathFollower3D(0.1)
     assert policy.slow_tilt_rate == pytest.approx(0.75)
     former = PathFollower3D(0.1)
     former.slow_tilt_rate = former.max_tilt_rate
+    for p in (policy, former):  # the pursuit from rest, without the back-up start
+        p.backup_ref_speed = 0.0
     out, out_0 = (_episodes(line, 0.1, [0], policy=p, episode_time=6.0) for p in (policy, former))
     # time (s) at the end of the first step past 30 deg
     at_30 = [
@@ -212,6 +218,33 @@ def test_a_robot_at_rest_tilts_faster_to_roll_with_a_reference_along_its_axle():
     unchanged = PathFollower3D(0.15)
     unchanged.slow_speed = 0.0  # never slow: max_tilt_rate everywhere
     np.testing.assert_array_equal(slow.predict(obs)[0], unchanged.predict(obs)[0])
+
+
+def test_a_slow_reference_along_the_axle_is_joined_by_backing_up_first():
+    """From rest, a reference running along the axle (ground +x) at 0.1 m/s. One arc of the
+    tightest pursuit turn (radius ``r = R / tan 30 deg``, 0.35 m) ends about ``r`` beside the
+    path, as the follower without the back-up start shows; rolling back first by about ``r``
+    (the car model's distance for a path at 90 deg: ``r tan 45 deg``) lets the turn end on
+    the path, so the error after 3 s falls well below the single arc's. A reference at
+    0.25 m/s, faster than ``backup_ref_speed``, is turned onto without backing up; at 0.15 s
+    the follower never backs up."""
+    control_dt = 0.1
+    policy, single_arc = PathFollower3D(control_dt), PathFollower3D(control_dt)
+    single_arc.backup_ref_speed = 0.0  # never backs up
+    r = policy.radius / np.tan(policy.max_tilt - policy.tilt_margin)
+    slow = Line((0.1, 0.0))
+    out, out_1 = (_episodes(slow, control_dt, [0], policy=p) for p in (policy, single_arc))
+    rolled = [o["position_per_step"][:, 0, 1] for o in (out, out_1)]  # along ground y
+    assert -1.5 * r < rolled[0].min() < -0.8 * (r - policy.backup_lead), rolled[0].min()
+    assert rolled[1].min() > -0.01 and rolled[1].max() > 0.8 * r  # the single arc's offset
+    late = int(3.0 / control_dt)
+    rms = [np.sqrt(np.mean(o["error_per_step"][late:, 0] ** 2)) for o in (out, out_1)]
+    assert rms[0] < 0.5 * rms[1], rms
+    assert np.degrees(out["tilt"][0]) < 40.0 + 5.0
+    assert out["final"][0] < 0.05 and out["slip"][0] < 1e-3
+    fast = _episodes(Line((0.25, 0.0)), control_dt, [0], policy=PathFollower3D(control_dt))
+    assert fast["position_per_step"][:, 0, 1].min() > -0.05
+    assert PathFollower3D(0.15).backup_ref_speed == 0.0  # not at 0.15 s: no reference slower
 
 
 def test_a_smaller_max_tilt_is_kept_too():

@@ -12,7 +12,7 @@ The tilt is not in the observation; the follower integrates it from the sideways
 Stable-Baselines3's recurrent policies are: ``action, state = predict(obs, state,
 episode_start)``; ``state=None`` starts an episode.
 
-Three laws, chosen per robot and step:
+The laws, chosen per robot and step:
 
 - a fixed target (steps): pure pursuit of the target, its curvature ``kappa`` turned into
   the tilt ``atan(kappa R)`` (at most ``max_tilt``) that the lean motor's LQR axis holds;
@@ -280,7 +280,8 @@ class PathFollower3D(BasePolicy):
         # fixed target: pursue it; roll away first when it is inside the turning circle
         dist2 = ex * ex + ey * ey
         pursuit_radius = dist2 / np.maximum(2.0 * np.abs(ex), 1e-9)
-        was_away = state[:, 2] > 0.5
+        # slot 2 is the back-up start's phase where the last step's reference moved
+        was_away = (state[:, 2] > 0.5) & (state[:, 4] == 0.0)
         limit = np.where(was_away, self.leave_away, self.enter_away) * self.min_turn_radius
         away = (pursuit_radius < limit) & (np.sqrt(dist2) > self.capture) & ~moving
         toward = np.where(ey + vy >= 0.0, 1.0, -1.0)  # keep rolling the way it rolls

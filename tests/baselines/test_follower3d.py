@@ -247,6 +247,23 @@ def test_a_slow_reference_along_the_axle_is_joined_by_backing_up_first():
     assert PathFollower3D(0.15).backup_ref_speed == 0.0  # not at 0.15 s: no reference slower
 
 
+def test_a_reference_that_stops_starts_a_fresh_fixed_target_law():
+    """State slot 2 holds the back-up start's phase on a moving reference and the "rolling
+    away" flag on a fixed one: a reference that has just stopped is pursued as a fixed
+    target with no rolling away carried over. The target (0.3, 0.3) m lies where that flag's
+    hysteresis decides (its pursuit circle 1.25 times the smallest turning circle)."""
+    env = gym.make("SphereRoll3D-v1", task="step", control_dt=0.1)
+    obs, _ = env.reset(seed=0)
+    obs = obs[None].copy()
+    obs[0, :8] = [0.3, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # a fixed target, the robot at rest
+    policy = PathFollower3D(0.1)
+    fresh, _ = policy.predict(obs, np.zeros((1, 5)))
+    after_path, _ = policy.predict(obs, np.array([[0.0, 0.0, 2.0, 1.0, 1.0]]))
+    rolling_away, _ = policy.predict(obs, np.array([[0.0, 0.0, 1.0, 0.0, 0.0]]))
+    np.testing.assert_array_equal(after_path, fresh)
+    assert not np.allclose(rolling_away, fresh)  # the flag itself still counts
+
+
 def test_a_smaller_max_tilt_is_kept_too():
     """max_tilt=25 deg on a fast line along the axle: the axle stays within 5 deg of it."""
     policy = PathFollower3D(0.1, max_tilt=np.radians(25.0))

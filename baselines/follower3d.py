@@ -45,7 +45,8 @@ The laws, chosen per robot and step:
   is ``max_lateral_accel``: the robot slows in tight turns and waits when it is ahead of the
   reference;
 - a moving reference whose path runs more than ``backup_heading`` off the rolling direction,
-  slower than ``backup_ref_speed``, with the robot near rest: a car's three-point turn. One arc
+  slower than ``backup_ref_speed`` (``circle_ref_speed`` on a circle), with the robot near
+  rest: a car's three-point turn. One arc
   of the tightest turn from rest onto a path along the axle ends a turning radius beside it,
   so the robot first rolls back (level axle, ``backup_speed``) until that turn, onto the path's
   direction, ends ``backup_lead`` m short of the path's tangent line, then holds the turn's
@@ -72,6 +73,8 @@ __all__ = ["MOVING_SPEED", "PathFollower3D"]
 
 #: Below this reference speed (m/s) the reference counts as a fixed target.
 MOVING_SPEED = 0.02
+#: Above this acceleration (m/s^2) a moving reference counts as curved (a circle).
+CURVED_ACCEL = 0.01
 
 
 class PathFollower3D(BasePolicy):
@@ -189,6 +192,8 @@ class PathFollower3D(BasePolicy):
         # unchanged): there it tilted more axles past max_tilt + 5 deg
         self.backup_gate = 0.05
         self.backup_ref_speed = float(np.interp(self.control_dt, [0.1, 0.15], [0.17, 0.0]))
+        # a circle curves back toward the robot while it backs up: there the limit is higher
+        self.circle_ref_speed = float(np.interp(self.control_dt, [0.1, 0.15], [0.22, 0.0]))
         self.backup_heading, self.backup_speed, self.backup_lead = np.radians(60.0), 0.25, 0.03
         self.turn_done, self.turn_gate = np.radians(10.0), 0.03
         self.speeds = np.array([0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
@@ -387,12 +392,13 @@ class PathFollower3D(BasePolicy):
         end_y = -side * tightest_radius * ux
         past = -side * (-uy * (end_x - ex) + ux * (end_y - ey))
         phase = np.where(moving, state[:, 2], 0.0)
+        curved = np.hypot(o[:, 4], o[:, 5]) > CURVED_ACCEL  # a circle, not a line
         start = (
             (phase == 0.0)
             & (np.abs(turn) > self.backup_heading)
             & (past > 0.0)
             & (np.abs(vy) < self.backup_gate)
-            & (speed_ref < self.backup_ref_speed)
+            & (speed_ref < np.where(curved, self.circle_ref_speed, self.backup_ref_speed))
         )
         backing = moving & pursue & (start | ((phase == 1.0) & (past > self.backup_lead)))
         turning = moving & pursue & ~backing & (phase >= 1.0) & (np.abs(turn) > self.turn_done)

@@ -247,6 +247,29 @@ def test_a_slow_reference_along_the_axle_is_joined_by_backing_up_first():
     assert PathFollower3D(0.15).backup_ref_speed == 0.0  # not at 0.15 s: no reference slower
 
 
+def test_a_circle_is_backed_up_for_at_a_speed_a_line_is_not():
+    """From rest, a 0.2 m/s reference along the axle: on a line (faster than
+    ``backup_ref_speed``) the robot turns onto it without rolling back; on a circle of
+    0.6 m radius that starts the same way (slower than ``circle_ref_speed``, as it curves
+    back toward the robot) it rolls back first, by about the car model's distance, with the
+    axle within 5 deg of max_tilt, and ends on the circle."""
+    control_dt = 0.1
+    policy = PathFollower3D(control_dt)
+    assert policy.backup_ref_speed < 0.2 < policy.circle_ref_speed
+    r = policy.radius / np.tan(policy.max_tilt - policy.tilt_margin)
+    radius, speed = 0.6, 0.2
+    circle = Circle(radius, 2.0 * np.pi * radius / speed, center=(0.0, radius), phase=-np.pi / 2)
+    line, curved = (
+        _episodes(task, control_dt, [0], policy=PathFollower3D(control_dt), episode_time=10.0)
+        for task in (Line((speed, 0.0)), circle)
+    )
+    assert line["position_per_step"][:, 0, 1].min() > -0.05
+    rolled = curved["position_per_step"][:, 0, 1].min()
+    assert -1.5 * r < rolled < -0.8 * (r - policy.backup_lead), rolled
+    assert np.degrees(curved["tilt"][0]) < 40.0 + 5.0
+    assert curved["final"][0] < 0.05 and curved["slip"][0] < 1e-3
+
+
 def test_a_reference_that_stops_starts_a_fresh_fixed_target_law():
     """State slot 2 holds the back-up start's phase on a moving reference and the "rolling
     away" flag on a fixed one: a reference that has just stopped is pursued as a fixed

@@ -45,13 +45,13 @@ The laws, chosen per robot and step:
   is ``max_lateral_accel``: the robot slows in tight turns and waits when it is ahead of the
   reference;
 - a moving reference whose path runs more than ``backup_heading`` off the rolling direction,
-  slower than ``backup_ref_speed`` (``circle_ref_speed`` on a circle), with the robot near
-  rest: a car's three-point turn. One arc
-  of the tightest turn from rest onto a path along the axle ends a turning radius beside it,
-  so the robot first rolls back (level axle, ``backup_speed``) until that turn, onto the path's
+  slower than ``backup_ref_speed`` (``circle_ref_speed`` on a circle), with the robot slower
+  than ``backup_gate``: a car's three-point turn (at control periods up to 0.1 s). One arc of
+  the tightest turn from rest onto a path along the axle ends a turning radius beside it, so
+  the robot first rolls back (level axle, ``backup_speed``) until that turn, onto the path's
   direction, ends ``backup_lead`` m short of the path's tangent line, then holds the turn's
-  tilt from the moment it rolls forward again until it heads within ``turn_done`` of the path,
-  and the pursuit goes on (at control periods up to 0.1 s);
+  tilt from the moment it rolls forward again (faster than ``-turn_gate``) until it heads
+  within ``turn_done`` of the path, and the pursuit goes on;
 - on every moving reference the drive axis's speed error is capped at ``max_speed_error``,
   so that a reference that runs away from rest is caught up with at a bounded acceleration
   (the pendulum, which the acceleration leans, stays well below horizontal), and at
@@ -181,18 +181,11 @@ class PathFollower3D(BasePolicy):
         self.catch_margin = 0.1
         self.pendulum_soft = np.radians([45.0, 30.0])
         self.pendulum_hard = np.radians([70.0, 63.0])
-        # the back-up start (a car's three-point turn): from near rest (slower than backup_gate
-        # m/s), on a path more than backup_heading off the rolling direction whose reference runs
-        # slower than backup_ref_speed (m/s; a faster one gets away while the robot backs up),
-        # roll back at backup_speed (m/s) until the tightest pursuit turn onto the path's
-        # direction ends backup_lead m short of its tangent line, then hold that turn's tilt, once
-        # rolling forward again (faster than -turn_gate m/s), until the rolling direction is
-        # within turn_done of the path's; the thresholds were chosen on tuning seeds. Only at
-        # periods up to 0.1 s (backup_ref_speed falls linearly to 0 at 0.15 s, where the law is
-        # unchanged): there it tilted more axles past max_tilt + 5 deg
+        # the back-up start (module docstring; m/s, rad, m), chosen on tuning seeds: a faster
+        # reference gets away while the robot backs up, but a circle curves back toward it; off
+        # at 0.15 s (the speed limits fall linearly to 0), where it tilted more axles too far
         self.backup_gate = 0.05
         self.backup_ref_speed = float(np.interp(self.control_dt, [0.1, 0.15], [0.17, 0.0]))
-        # a circle curves back toward the robot while it backs up: there the limit is higher
         self.circle_ref_speed = float(np.interp(self.control_dt, [0.1, 0.15], [0.22, 0.0]))
         self.backup_heading, self.backup_speed, self.backup_lead = np.radians(60.0), 0.25, 0.03
         self.turn_done, self.turn_gate = np.radians(10.0), 0.03

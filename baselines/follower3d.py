@@ -319,7 +319,7 @@ class PathFollower3D(BasePolicy):
         pursue = moving & (enter | (was_pursuing & ~leave))
         pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
         pursuit_tilt, pursuit_speed, phase = self._back_up_start(
-            o, state, pursue, direction, speed_ref, pursuit_tilt, pursuit_speed
+            o, state, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
         )
         path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
         forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
@@ -362,19 +362,19 @@ class PathFollower3D(BasePolicy):
         ).astype(np.float64)
         return out, new_state, on_path
 
-    def _back_up_start(self, o, state, pursue, direction, speed_ref, pursuit_tilt, pursuit_speed):
+    def _back_up_start(
+        self, o, state, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
+    ):
         """The back-up start: pursuit's tilt and speed where it backs up or turns onto the
         path, and the maneuver's phase (0 none, 1 backing up, 2 turning onto the path).
 
         A single arc of the tightest turn from rest onto a path that runs along the axle ends a
         turning radius beside it. Rolling back first by the distance at which that arc ends on
         the path's tangent line (for a path at ``a`` from the rolling direction, ``r tan(a/2)``
-        with ``r`` the turning radius) lets the turn end on the path instead.
+        with ``r`` the turning radius) lets the turn end on the path instead. ``(ux, uy)``: the
+        reference's direction; ``pursue`` holds only where the reference moves.
         """
         ex, ey, vy = o[:, 0], o[:, 1], o[:, 7]
-        vrx, vry = o[:, 6] + o[:, 2], o[:, 7] + o[:, 3]
-        ux, uy = vrx / np.maximum(speed_ref, 1e-9), vry / np.maximum(speed_ref, 1e-9)
-        moving = speed_ref > MOVING_SPEED
         largest_tilt = self.max_tilt - self.tilt_margin
         tightest_radius = self.radius / np.tan(largest_tilt)
         # the tightest turn from the rolling direction (0, direction) onto the path's (ux, uy),
@@ -384,7 +384,7 @@ class PathFollower3D(BasePolicy):
         end_x = side * tightest_radius * (uy - direction)
         end_y = -side * tightest_radius * ux
         past = -side * (-uy * (end_x - ex) + ux * (end_y - ey))
-        phase = np.where(moving, state[:, 2], 0.0)
+        phase = state[:, 2]  # a fixed target's flag where the last reference did not move
         curved = np.hypot(o[:, 4], o[:, 5]) > CURVED_ACCEL  # a circle, not a line
         start = (
             (phase == 0.0)
@@ -393,8 +393,8 @@ class PathFollower3D(BasePolicy):
             & (np.abs(vy) < self.backup_gate)
             & (speed_ref < np.where(curved, self.circle_ref_speed, self.backup_ref_speed))
         )
-        backing = moving & pursue & (start | ((phase == 1.0) & (past > self.backup_lead)))
-        turning = moving & pursue & ~backing & (phase >= 1.0) & (np.abs(turn) > self.turn_done)
+        backing = pursue & (start | ((phase == 1.0) & (past > self.backup_lead)))
+        turning = pursue & ~backing & (phase >= 1.0) & (np.abs(turn) > self.turn_done)
         # the turn's tilt only once the robot rolls forward again: tilted while it still rolls
         # back, it would turn away from the path
         turn_tilt = side * direction * largest_tilt

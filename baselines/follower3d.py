@@ -384,7 +384,7 @@ class PathFollower3D(BasePolicy):
         end_x = side * tightest_radius * (uy - direction)
         end_y = -side * tightest_radius * ux
         past = -side * (-uy * (end_x - ex) + ux * (end_y - ey))
-        phase = state[:, 2]  # a fixed target's flag where the last reference did not move
+        phase = np.where(state[:, 4] != 0.0, state[:, 2], 0.0)  # else a fixed target's flag
         curved = np.hypot(o[:, 4], o[:, 5]) > CURVED_ACCEL  # a circle, not a line
         start = (
             (phase == 0.0)

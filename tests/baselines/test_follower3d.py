@@ -287,6 +287,23 @@ def test_a_reference_that_stops_starts_a_fresh_fixed_target_law():
     assert not np.allclose(rolling_away, fresh)  # the flag itself still counts
 
 
+def test_a_reference_that_starts_moving_starts_without_a_carried_phase():
+    """The mirror of the test above: a reference that starts moving after a fixed target's
+    step with the rolling-away flag set is not read as a back-up start under way. A 0.3 m/s
+    reference along the axle is faster than the back-up start's limits, so a fresh state
+    pursues it at once, while a back-up phase carried over would roll the robot back."""
+    env = gym.make("SphereRoll3D-v1", task="step", control_dt=0.1)
+    obs, _ = env.reset(seed=0)
+    obs = obs[None].copy()
+    obs[0, :8] = [0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0]  # moving along the axle, at rest
+    policy = PathFollower3D(0.1)
+    fresh, _ = policy.predict(obs, np.zeros((1, 5)))
+    after_target, _ = policy.predict(obs, np.array([[0.0, 0.0, 1.0, 0.0, 0.0]]))
+    backing_up, _ = policy.predict(obs, np.array([[0.0, 0.0, 1.0, 1.0, 1.0]]))
+    np.testing.assert_array_equal(after_target, fresh)
+    assert backing_up[0, 0] < 0.0 < fresh[0, 0]  # the phase itself still counts
+
+
 def test_a_smaller_max_tilt_is_kept_too():
     """max_tilt=25 deg on a fast line along the axle: the axle stays within 5 deg of it."""
     policy = PathFollower3D(0.1, max_tilt=np.radians(25.0))

@@ -320,10 +320,12 @@ def run(args: TuneArgs) -> dict[str, Any]:
         path = Path(args.best_file or Path(args.out) / args.study_name / f"best_{args.algo}.yml")
         path.parent.mkdir(parents=True, exist_ok=True)
         entry = best_hyperparams(study, args.algo, args.env, fixed_overrides(args))
+        # the steps the trial ran, not this call's --timesteps (an export-only call may differ)
+        steps = best.user_attrs.get("timesteps", args.timesteps)
         header = (
             f"# Best of Optuna study {args.study_name!r}: trial {best.number}, tracking score "
             f"{best.value:.4g} (minus the mean penalized RMS error, m, on the training tasks) "
-            f"after {args.timesteps} steps\n"
+            f"after {steps} steps\n"
             f"# python -m agents.train --algo {args.algo} --env {args.env} "
             f"--control-dt {args.control_dt} --hyperparams-file {path}\n"
         )

@@ -75,10 +75,14 @@ def test_export_only_and_prune(tmp_path, capsys):
     study = optuna.load_study(study_name="s", storage=storage)
     assert len(study.trials) == 3
     (tmp_path / "s" / "best_ppo.yml").unlink()
-    # --trials 0 only writes the best file of the study as it stands.
-    assert main([*TINY, "--trials", "0", *common]) == 0
+    # --trials 0 only writes the best file of the study as it stands; its header gives the
+    # steps the best trial ran, not the export call's --timesteps (here the default).
+    without_steps = [a for a in TINY if a not in ("--timesteps", "1024")]
+    assert main([*without_steps, "--trials", "0", *common]) == 0
     assert len(optuna.load_study(study_name="s", storage=storage).trials) == 3
-    assert (tmp_path / "s" / "best_ppo.yml").exists()
+    header = (tmp_path / "s" / "best_ppo.yml").read_text().splitlines()[0]
+    assert f"after {study.best_trial.user_attrs['timesteps']} steps" in header
+    assert study.best_trial.user_attrs["timesteps"] <= 1024
     # The replayed search space gives the overrides the trial trained with.
     best = study.best_trial
     assert f"gae_lambda={best.params['gae_lambda']}" in overrides_of(best.params, "ppo")

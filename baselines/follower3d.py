@@ -275,11 +275,13 @@ class PathFollower3D(BasePolicy):
         moving = speed_ref > MOVING_SPEED
         ux, uy = vrx / np.maximum(speed_ref, 1e-9), vry / np.maximum(speed_ref, 1e-9)
 
+        # slot 2: the back-up phase after a moving reference (slot 4 != 0), else the away flag
+        last = state[:, 4]
+        last_phase = np.where(last != 0.0, state[:, 2], 0.0)
+        was_away = (state[:, 2] > 0.5) & (last == 0.0)
         # fixed target: pursue it; roll away first when it is inside the turning circle
         dist2 = ex * ex + ey * ey
         pursuit_radius = dist2 / np.maximum(2.0 * np.abs(ex), 1e-9)
-        # slot 2 is the back-up start's phase where the last step's reference moved
-        was_away = (state[:, 2] > 0.5) & (state[:, 4] == 0.0)
         limit = np.where(was_away, self.leave_away, self.enter_away) * self.min_turn_radius
         away = (pursuit_radius < limit) & (np.sqrt(dist2) > self.capture) & ~moving
         toward = np.where(ey + vy >= 0.0, 1.0, -1.0)  # keep rolling the way it rolls
@@ -294,14 +296,13 @@ class PathFollower3D(BasePolicy):
         # moving reference: the drive axis tracks its speed and along-track error
         along = ex * ux + ey * uy
         # roll the way the reference runs; keep the last way until it runs clearly against it
-        last = state[:, 4]
         direction = np.where(
             (last != 0.0) & (last * uy > -self.flip_sine * speed_ref),
             np.sign(last),
             np.where(uy >= 0.0, 1.0, -1.0),
         )
         # a maneuver onto the path (backing up, then turning) keeps its rolling direction
-        direction = np.where(moving & (state[:, 2] >= 1.0) & (last != 0.0), last, direction)
+        direction = np.where(moving & (last_phase >= 1.0), last, direction)
         heading_error = np.arctan2(np.abs(ux), direction * uy)
         lateral_error = np.abs(ex * uy - ey * ux)
         guard = self.max_tilt - self.tilt_guard
@@ -319,7 +320,7 @@ class PathFollower3D(BasePolicy):
         pursue = moving & (enter | (was_pursuing & ~leave))
         pursuit_tilt, pursuit_speed = self._pursuit(o, tilt, direction, along)
         pursuit_tilt, pursuit_speed, phase = self._back_up_start(
-            o, state, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
+            o, last_phase, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
         )
         path_forward = direction * np.clip(along, -self.path_error_cap, self.path_error_cap)
         forward = np.where(moving, np.where(pursue, 0.0, path_forward), forward)
@@ -363,7 +364,7 @@ class PathFollower3D(BasePolicy):
         return out, new_state, on_path
 
     def _back_up_start(
-        self, o, state, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
+        self, o, phase, pursue, direction, speed_ref, ux, uy, pursuit_tilt, pursuit_speed
     ):
         """The back-up start: pursuit's tilt and speed where it backs up or turns onto the
         path, and the maneuver's phase (0 none, 1 backing up, 2 turning onto the path).
@@ -384,7 +385,6 @@ class PathFollower3D(BasePolicy):
         end_x = side * tightest_radius * (uy - direction)
         end_y = -side * tightest_radius * ux
         past = -side * (-uy * (end_x - ex) + ux * (end_y - ey))
-        phase = np.where(state[:, 4] != 0.0, state[:, 2], 0.0)  # else a fixed target's flag
         curved = np.hypot(o[:, 4], o[:, 5]) > CURVED_ACCEL  # a circle, not a line
         start = (
             (phase == 0.0)

@@ -15,6 +15,7 @@ import torch
 from torch import nn
 
 from . import algos
+from .hyperparameters import action_curve, mapped_action
 
 __all__ = ["PretrainedPolicy", "build_actor"]
 
@@ -59,8 +60,10 @@ class PretrainedPolicy:
             self._scale = np.sqrt(np.asarray(norm["var"], dtype=np.float64) + norm["epsilon"])
             self._clip = float(norm["clip_obs"])
         self.obs_dim = int(metadata["obs_dim"])
-        # agents trained with agents.train's action_scale act in [-scale, scale] (default 1)
+        # agents trained with agents.train's action_scale and action_curve map their action
+        # as in training (default: scale 1, linear: the action as it is)
         self.action_scale = float(metadata.get("action_scale", 1.0))
+        self.action_curve = action_curve(metadata)
 
     def __repr__(self) -> str:
         return (
@@ -101,10 +104,11 @@ class PretrainedPolicy:
         return (action[0] if single else action), None
 
     def squashed(self, out: np.ndarray) -> np.ndarray:
-        """The action of the actor's pre-squash output: clipped or ``tanh``, then scaled."""
+        """The action of the actor's pre-squash output: clipped or ``tanh``, then mapped by
+        ``action_scale`` and ``action_curve``."""
         action = np.tanh(out) if self.squash == "tanh" else np.clip(out, -1.0, 1.0)
         if self.action_scale != 1.0:
-            action = self.action_scale * action
+            action = mapped_action(action, self.action_scale, self.action_curve)
         return action
 
     __call__ = predict

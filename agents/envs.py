@@ -22,6 +22,7 @@ import sphere_env  # noqa: F401  (registers the env ids)
 from sphere_env.checks import is_integer
 from sphere_env.trajectories import TASKS
 
+from .hyperparameters import action_curve, mapped_action
 from .vec_adapter import GymnasiumVecEnvAdapter
 
 __all__ = [
@@ -241,22 +242,25 @@ class VecRewardScale(VecEnvWrapper):
 
 
 class VecActionScale(VecEnvWrapper):
-    """The agent's action ``a`` in [-1, 1] reaches the env as ``scale * a``.
+    """The agent's action ``a`` in [-1, 1] reaches the env as ``scale * a`` (``curve``
+    ``"linear"``) or ``scale * a + (1 - scale) * a**3`` (``"cubic"``).
 
-    ``scale`` in (0, 1] shrinks the torque range the agent acts in (to ``scale * max_torque``):
-    its random warm-up actions and its exploration noise shrink with it. Exported agents store
-    ``action_scale`` and multiply their action by it.
+    ``scale`` in (0, 1] shrinks the torque range the agent acts in (to ``scale * max_torque``)
+    or, with the cubic curve, the slope of the map at zero while the full range stays: its
+    random warm-up actions and its exploration noise shrink with it. Exported agents store
+    ``action_scale`` and ``action_curve`` and map their action the same way.
     """
 
-    def __init__(self, venv: VecEnv, scale: float = 1.0):
+    def __init__(self, venv: VecEnv, scale: float = 1.0, curve: str = "linear"):
         super().__init__(venv)
         self.scale = float(scale)
+        self.curve = action_curve({"action_curve": curve})
 
     def reset(self):
         return self.venv.reset()
 
     def step_async(self, actions):
-        self.venv.step_async(np.asarray(actions) * self.scale)
+        self.venv.step_async(mapped_action(np.asarray(actions), self.scale, self.curve))
 
     def step_wait(self):
         return self.venv.step_wait()

@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .algos import activation, base_algo, jax_activation
@@ -16,7 +17,11 @@ from .algos import activation, base_algo, jax_activation
 __all__ = [
     "HYPERPARAMS_DIR",
     "OWN_KEYS",
+    "ACTION_CURVES",
+    "action_curve",
+    "action_metadata",
     "action_scale",
+    "mapped_action",
     "load_hyperparams",
     "apply_overrides",
     "linear_schedule",
@@ -35,8 +40,13 @@ OWN_KEYS = (
     "squared_error_weight",
     "tilt_weight",
     "action_scale",
+    "action_curve",
     "randomize",
 )
+#: How ``action_scale`` maps the agent's action ``u`` in [-1, 1] onto the torque range:
+#: ``"linear"`` ``scale * u``; ``"cubic"`` ``scale * u + (1 - scale) * u**3``, as fine as the
+#: linear map near zero (slope ``scale``) yet reaching the full torque at ``|u| = 1``.
+ACTION_CURVES = ("linear", "cubic")
 
 
 # -- hyperparameters ------------------------------------------------------------------------
@@ -88,13 +98,38 @@ def action_scale(hp: dict[str, Any]) -> float:
     return float(scale)
 
 
+def action_curve(hp: dict[str, Any]) -> str:
+    """The ``action_curve`` of a YAML entry, one of :data:`ACTION_CURVES` (default linear)."""
+    curve = hp.get("action_curve", "linear")
+    if curve not in ACTION_CURVES:
+        raise ValueError(f"action_curve must be one of {ACTION_CURVES}, got {curve!r}")
+    return curve
+
+
+def action_metadata(hp: dict[str, Any]) -> dict[str, Any]:
+    """The ``action_scale`` and ``action_curve`` of a YAML entry that differ from the plain
+    map (scale 1, linear): what an exported agent stores to act as it was trained."""
+    scale, curve = action_scale(hp), action_curve(hp)
+    meta: dict[str, Any] = {"action_scale": scale} if scale != 1.0 else {}
+    if curve != "linear" and scale != 1.0:  # at scale 1 both curves are the identity
+        meta["action_curve"] = curve
+    return meta
+
+
+def mapped_action(action: np.ndarray, scale: float, curve: str = "linear") -> np.ndarray:
+    """The env's action of the agent's ``action`` in [-1, 1] (see :data:`ACTION_CURVES`)."""
+    if curve == "cubic":
+        return scale * action + (1.0 - scale) * action**3
+    return scale * action
+
+
 def resolve_hyperparams(
     hp: dict[str, Any], control_dt: float, jax: bool = False
 ) -> tuple[dict, dict]:
     """Split the YAML entry into (agents.train settings, algorithm keyword arguments); with
     ``jax`` (SBX), the activation is a flax function rather than a torch class."""
     own = {key: hp[key] for key in OWN_KEYS if key in hp}
-    action_scale(own)  # a bad scale is refused here, before anything is built
+    action_metadata(own)  # a bad scale or curve is refused here, before anything is built
     kwargs = {key: value for key, value in hp.items() if key not in OWN_KEYS}
     if "gamma" not in kwargs and "gamma_horizon" in own:
         kwargs["gamma"] = round(math.exp(-control_dt / float(own["gamma_horizon"])), 6)

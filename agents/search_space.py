@@ -9,6 +9,7 @@ from typing import Any
 from sphere_env.checks import choice
 
 from .algos import base_algo
+from .hyperparameters import ACTION_CURVES
 
 __all__ = [
     "RANDOMIZE_RANGES",
@@ -68,6 +69,8 @@ def _sac_space(trial) -> dict[str, Any]:
         "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
         "policy_kwargs.net_arch": [width, width],
         **_training_choices(trial),
+        # last, so that the draws of the studies run before it was offered stay as they were
+        "action_curve": trial.suggest_categorical("action_curve", list(ACTION_CURVES)),
     }
 
 
@@ -151,6 +154,7 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
         for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
             params[key] = entry[key]
         params["reward_scale"] = entry.get("reward_scale", 1.0)
+        params["action_curve"] = entry.get("action_curve", "linear")
     if base_algo(algo) == "tqc":  # sb3-contrib's (and SBX's) default where the entry does not say
         params["top_quantiles_to_drop_per_net"] = entry.get("top_quantiles_to_drop_per_net", 2)
     check = _SpaceCheck(params)

@@ -25,7 +25,7 @@ from torch import nn
 
 from . import algos
 from .actors import PretrainedPolicy, build_actor
-from .hyperparameters import action_scale
+from .hyperparameters import action_metadata
 from .recurrent import RecurrentActor, RecurrentPolicy
 
 __all__ = [
@@ -316,8 +316,7 @@ def export_run(
         "exported_model": which,
         "best_eval": json.loads(best.read_text()) if best.exists() else None,
     }
-    scale = action_scale(record["hyperparams"])
-    extra = {"action_scale": scale} if scale != 1.0 else {}
+    extra = action_metadata(record["hyperparams"])
     policy = policy_from_sb3(
         model,
         vecnorm,

@@ -47,7 +47,7 @@ from .arguments import Args, check_args, env_kwargs, hyperparams_of, latest_chec
 from .callbacks import FixedSeedEvalCallback, SaveBestExtras
 from .envs import VecActionScale, VecRewardScale, make_sb3_env
 from .finetune import CriticWarmup, init_from_agent
-from .hyperparameters import action_scale
+from .hyperparameters import action_curve, action_scale
 
 __all__ = ["Args", "build_parser", "check_args", "hyperparams_of", "main", "parse_args", "train"]
 
@@ -73,7 +73,7 @@ def build_env(args: Args, own: dict, n_envs: int, gamma: float, training: bool) 
     env = make_sb3_env(args.env, args.task, n_envs, control_dt=args.control_dt, **kwargs)
     scale = action_scale(own)
     if scale != 1.0:
-        env = VecActionScale(env, scale)
+        env = VecActionScale(env, scale, action_curve(own))
     # Always wrapped, so that training and evaluation envs have the same wrappers (EvalCallback
     # syncs VecNormalize statistics through them).
     env = VecRewardScale(

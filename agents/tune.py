@@ -60,7 +60,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from sphere_env.checks import choice
 
 from . import cli
-from .hyperparameters import action_scale, apply_overrides, load_hyperparams
+from .hyperparameters import action_metadata, apply_overrides, load_hyperparams
 from .search_space import SEARCH_SPACES, entry_params, overrides_of, sampled_overrides
 from .storage import check_storage, creation_lock, make_storage
 from .train import Args, check_args, hyperparams_of, train
@@ -122,7 +122,14 @@ class TuneArgs:
     )
 
 
-def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 1.0, **kwargs):
+def tracking_score(
+    model,
+    env_id: str,
+    control_dt: float,
+    action_scale: float = 1.0,
+    action_curve: str = "linear",
+    **kwargs,
+):
     """Minus the mean penalized RMS tracking error (m) of ``model``'s deterministic policy.
 
     Parameters
@@ -135,6 +142,8 @@ def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 
         Control period (s).
     action_scale : float
         agents.train's ``action_scale`` of the run (the policy's actions are multiplied by it).
+    action_curve : str
+        agents.train's ``action_curve`` of the run, ``"linear"`` or ``"cubic"``.
     **kwargs
         Passed to :func:`sphere_env.protocol.training_score` (``seeds``, ``tasks``, ``plants``);
         default: the training tasks, nominal and randomized plants.
@@ -149,7 +158,7 @@ def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 
 
     from .shipped import policy_from_sb3
 
-    extra = {"action_scale": float(action_scale)} if action_scale != 1.0 else {}
+    extra = action_metadata({"action_scale": action_scale, "action_curve": action_curve})
     policy = policy_from_sb3(
         model, model.get_vec_normalize_env(), env_id=env_id, control_dt=control_dt, **extra
     )
@@ -160,18 +169,18 @@ def tracking_score(model, env_id: str, control_dt: float, action_scale: float = 
 class ReportEvaluation(BaseCallback):
     """After each evaluation: report the policy's :func:`tracking_score` and stop if pruned."""
 
-    def __init__(self, trial, env_id: str, control_dt: float, action_scale: float = 1.0):
+    def __init__(self, trial, env_id: str, control_dt: float, **action):
         super().__init__()
         self.trial = trial
         self.env_id = env_id
         self.control_dt = control_dt
-        self.action_scale = action_scale
+        self.action = action  # action_scale, action_curve: as tracking_score takes them
         self.best = -math.inf
         self.pruned = False
         self.history: list[dict[str, float]] = []
 
     def _on_step(self) -> bool:
-        value = tracking_score(self.model, self.env_id, self.control_dt, self.action_scale)
+        value = tracking_score(self.model, self.env_id, self.control_dt, **self.action)
         self.history.append(
             {
                 "timesteps": int(self.num_timesteps),
@@ -243,7 +252,7 @@ def objective(args: TuneArgs, trial) -> float:
     out = Path(args.out) / args.study_name / f"trial_{trial.number:04d}"
     train_args = _train_args(args, sampled_overrides(args.algo, trial), out)
     _, own, _ = hyperparams_of(train_args)
-    report = ReportEvaluation(trial, args.env, args.control_dt, action_scale(own))
+    report = ReportEvaluation(trial, args.env, args.control_dt, **action_metadata(own))
     record = train(train_args, after_eval=report)
     trial.set_user_attr("evaluations", report.history)
     trial.set_user_attr("run_dir", str(out))

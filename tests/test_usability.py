@@ -37,7 +37,7 @@ def test_action_scale_reaches_env_and_exported_policy():
     import torch
 
     from agents.envs import VecActionScale
-    from agents.hyperparameters import action_scale
+    from agents.hyperparameters import action_curve, action_metadata, action_scale
     from agents.shipped import PretrainedPolicy, build_actor
 
     class Recorder:  # the smallest VecEnv stand-in: remembers what it was asked to do
@@ -49,12 +49,24 @@ def test_action_scale_reaches_env_and_exported_policy():
 
     inner = Recorder()
     wrapper = VecActionScale.__new__(VecActionScale)
-    wrapper.venv, wrapper.scale = inner, 0.4
+    wrapper.venv, wrapper.scale, wrapper.curve = inner, 0.4, "linear"
     wrapper.step_async(np.array([[1.0, -0.5]]))
     np.testing.assert_allclose(inner.actions, [[0.4, -0.2]])
+    # the cubic curve: slope 0.4 at zero, the full torque at |a| = 1
+    wrapper.curve = "cubic"
+    wrapper.step_async(np.array([[1.0, -0.5, 0.0]]))
+    np.testing.assert_allclose(inner.actions, [[1.0, -0.2 - 0.6 * 0.125, 0.0]])
     for bad in (0.0, 1.5, "x"):
         with pytest.raises(ValueError, match="action_scale"):
             action_scale({"action_scale": bad})
+    for bad in ("cubed", 3, None):
+        with pytest.raises(ValueError, match="action_curve"):
+            action_curve({"action_curve": bad})
+    assert action_metadata({"action_scale": 0.4, "action_curve": "cubic"}) == {
+        "action_scale": 0.4,
+        "action_curve": "cubic",
+    }
+    assert action_metadata({"action_curve": "cubic"}) == {}  # at scale 1 the identity
 
     torch.manual_seed(0)
     actor = build_actor(14, [8], 2, "relu")
@@ -70,6 +82,11 @@ def test_action_scale_reaches_env_and_exported_policy():
     scaled = PretrainedPolicy(actor, {**meta, "action_scale": 0.4})
     obs = np.linspace(-1, 1, 28).reshape(2, 14).astype(np.float32)
     np.testing.assert_allclose(scaled.predict(obs)[0], 0.4 * plain.predict(obs)[0], rtol=1e-6)
+    cubic = PretrainedPolicy(actor, {**meta, "action_scale": 0.4, "action_curve": "cubic"})
+    u = plain.predict(obs)[0]
+    np.testing.assert_allclose(cubic.predict(obs)[0], 0.4 * u + 0.6 * u**3, rtol=1e-6)
+    with pytest.raises(ValueError, match="action_curve"):
+        PretrainedPolicy(actor, {**meta, "action_curve": "square"})
 
 
 def test_the_id_fixes_the_model():

@@ -189,7 +189,7 @@ def test_search_spaces_hold_the_training_reward_and_randomization():
                 "log_std_init": -1.0, "net_width": 64, "tau": 0.01, "target_entropy": -2.0,
                 "action_scale": 0.4, "reward_scale": 1.0,
                 "squared_error_weight": 10.0, "randomize_range": 0.3,
-                "top_quantiles_to_drop_per_net": 5,
+                "top_quantiles_to_drop_per_net": 5, "action_curve": "cubic",
             }
         )  # fmt: skip
         overrides = [f"{k}={v}" for k, v in SEARCH_SPACES[algo](trial).items()]
@@ -198,6 +198,7 @@ def test_search_spaces_hold_the_training_reward_and_randomization():
         args = _train_args(TuneArgs(algo=algo), overrides, Path("unused"))
         _, own, _ = hyperparams_of(args)
         assert own["squared_error_weight"] == 10.0
+        assert own.get("action_curve") == (None if algo == "ppo" else "cubic")
         # the randomization reaches the env's arguments
         assert env_kwargs(args, own)["randomize"] == {"sphere_mass": 0.3, "pendulum_mass": 0.3}
 
@@ -230,13 +231,16 @@ def test_entry_params_replay_the_entry(algo, path):
     replayed = apply_overrides(entry, overrides_of(entry_params(algo, entry), algo))
     own, kwargs = _resolved(entry)
     own_r, kwargs_r = _resolved(replayed)
-    # the replay writes the reward weight and the randomization out, 0 where the entry has none
+    # the replay writes the reward weight and the randomization out, 0 where the entry has none,
+    # and the SAC family's action curve, linear where the entry has none
     nominal = {"sphere_mass": 0.0, "pendulum_mass": 0.0}
     expected = {
         **own,
         "squared_error_weight": own.get("squared_error_weight", 0.0),
         "randomize": own.get("randomize", nominal),
     }
+    if algo != "ppo":
+        expected["action_curve"] = own.get("action_curve", "linear")
     assert own_r == expected
     assert kwargs_r.keys() == kwargs.keys()
     for key, value in kwargs.items():

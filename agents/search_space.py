@@ -15,6 +15,7 @@ __all__ = [
     "RANDOMIZE_RANGES",
     "SEARCH_SPACES",
     "SQUARED_ERROR_WEIGHTS",
+    "OFFERED_LATER",
     "entry_params",
     "overrides_of",
     "sampled_overrides",
@@ -173,8 +174,14 @@ def sampled_overrides(algo: str, trial) -> list[str]:
     return [f"{k}={_to_yaml_value(v)}" for k, v in SEARCH_SPACES[algo](trial).items()]
 
 
+#: Choices the search spaces gained after some studies had run, and the value that those
+#: studies' trials used without sampling it.
+OFFERED_LATER = {"action_curve": "linear"}
+
+
 def overrides_of(params: dict[str, Any], algo: str) -> list[str]:
-    """The ``key=value`` overrides of a trial's parameters (replays its search space)."""
+    """The ``key=value`` overrides of a trial's parameters (replays its search space); a
+    choice offered after the trial ran takes its value of :data:`OFFERED_LATER`."""
     import optuna
 
-    return sampled_overrides(algo, optuna.trial.FixedTrial(params))
+    return sampled_overrides(algo, optuna.trial.FixedTrial({**OFFERED_LATER, **params}))

@@ -263,6 +263,28 @@ def test_entry_params_match_a_study_that_enqueued_the_defaults():
     )
 
 
+def test_a_trial_from_before_a_choice_was_offered_replays_with_its_default():
+    """The SBX TQC study of SphereRoll-v0 at 0.1 s found its best trial before the search
+    space offered ``action_curve``; replayed, that trial maps actions linearly, as it trained,
+    and gives the settings its worker wrote into the shipped file at the time."""
+    import json
+
+    from agents.hyperparameters import apply_overrides
+
+    tuned = ROOT / "agents/hyperparams/tuned"
+    record = json.loads((tuned / "sbx_tqc_SphereRoll-v0_dt0.1.study.json").read_text())
+    params = record["best_params"]
+    assert "action_curve" not in params
+    overrides = overrides_of(params, "sbx_tqc")
+    assert "action_curve=linear" in overrides
+    replayed = apply_overrides(load_hyperparams("sbx_tqc", "SphereRoll-v0"), overrides)
+    shipped = load_hyperparams(
+        "sbx_tqc", "SphereRoll-v0", tuned / "sbx_tqc_SphereRoll-v0_dt0.1.yml"
+    )
+    for key in ("learning_rate", "target_entropy", "action_scale", "batch_size", "randomize"):
+        assert replayed[key] == pytest.approx(shipped[key]), key
+
+
 def test_entry_params_refuse_an_entry_outside_the_search_space():
     from agents.tune import entry_params
 

@@ -70,7 +70,7 @@ def _sac_space(trial) -> dict[str, Any]:
         "gamma_horizon": trial.suggest_categorical("gamma_horizon", [2.0, 4.0, 8.0]),
         "policy_kwargs.net_arch": [width, width],
         **_training_choices(trial),
-        # last, so that the draws of the studies run before it was offered stay as they were
+        # offered after the first studies had run: their trials map linearly (OFFERED_LATER)
         "action_curve": trial.suggest_categorical("action_curve", list(ACTION_CURVES)),
     }
 

@@ -380,3 +380,24 @@ def test_sbx_algorithms_without_sbx_say_what_to_install(monkeypatch):
         algorithm("sbx_tqc")
     with pytest.raises(ValueError, match="algo must be one of"):
         algorithm("crossq")
+
+
+def test_a_cubic_action_curve_trains_and_exports_the_map_it_trained_with(tmp_path):
+    """A SAC run with ``action_scale`` 0.4 and ``action_curve`` cubic: the exported agent acts
+    as stable-baselines3's deterministic action ``u`` mapped to ``0.4 u + 0.6 u**3``."""
+    from agents.shipped import export_run, load_policy
+
+    hp = [*TINY["sac"], "action_scale=0.4", "action_curve=cubic"]
+    tr.train(_args(tmp_path, "sac", hyperparams=hp))
+    path = export_run(tmp_path / "run", tmp_path / "export", which="final", evaluation={})
+    policy = load_policy(path)
+    assert (policy.action_scale, policy.action_curve) == (0.4, "cubic")
+    import pickle
+
+    model = algorithm("sac").load(str(tmp_path / "run" / "final_model.zip"), device="cpu")
+    with open(tmp_path / "run" / "final_vecnormalize.pkl", "rb") as fh:  # TINY normalizes
+        vecnorm = pickle.load(fh)
+    obs = np.random.default_rng(0).normal(0.0, 0.3, size=(64, 14)).astype(np.float32)
+    u, _ = model.predict(vecnorm.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(policy.predict(obs)[0], 0.4 * u + 0.6 * u**3, atol=1e-5)
+    assert np.abs(u).max() > 0.1  # the map's cubic term matters on these actions

@@ -9,7 +9,7 @@ from typing import Any
 from sphere_env.checks import choice
 
 from .algos import base_algo
-from .hyperparameters import ACTION_CURVES
+from .hyperparameters import ACTION_CURVES, action_curve
 
 __all__ = [
     "RANDOMIZE_RANGES",
@@ -155,7 +155,7 @@ def entry_params(algo: str, entry: dict[str, Any]) -> dict[str, Any]:
         for key in ("batch_size", "tau", "n_steps", "target_entropy", "action_scale"):
             params[key] = entry[key]
         params["reward_scale"] = entry.get("reward_scale", 1.0)
-        params["action_curve"] = entry.get("action_curve", "linear")
+        params["action_curve"] = action_curve(entry)
     if base_algo(algo) == "tqc":  # sb3-contrib's (and SBX's) default where the entry does not say
         params["top_quantiles_to_drop_per_net"] = entry.get("top_quantiles_to_drop_per_net", 2)
     check = _SpaceCheck(params)

@@ -385,6 +385,8 @@ def test_sbx_algorithms_without_sbx_say_what_to_install(monkeypatch):
 def test_a_cubic_action_curve_trains_and_exports_the_map_it_trained_with(tmp_path):
     """A SAC run with ``action_scale`` 0.4 and ``action_curve`` cubic: the exported agent acts
     as stable-baselines3's deterministic action ``u`` mapped to ``0.4 u + 0.6 u**3``."""
+    import pickle
+
     from agents.shipped import export_run, load_policy
 
     hp = [*TINY["sac"], "action_scale=0.4", "action_curve=cubic"]
@@ -392,8 +394,6 @@ def test_a_cubic_action_curve_trains_and_exports_the_map_it_trained_with(tmp_pat
     path = export_run(tmp_path / "run", tmp_path / "export", which="final", evaluation={})
     policy = load_policy(path)
     assert (policy.action_scale, policy.action_curve) == (0.4, "cubic")
-    import pickle
-
     model = algorithm("sac").load(str(tmp_path / "run" / "final_model.zip"), device="cpu")
     with open(tmp_path / "run" / "final_vecnormalize.pkl", "rb") as fh:  # TINY normalizes
         vecnorm = pickle.load(fh)
